@@ -7,8 +7,9 @@ In it p2 = (a, b). The joint curve is a height field along u over x ∈ [0, a]:
 
     y(x) = (b / a)·x + g(x),
 
-the chord p1 p2 plus an offset g, the natural cubic spline (g'' = 0 at both ends) through
-(0, 0), the control points q_k and (a, 0):
+the chord p1 p2 plus an offset g, the cubic spline through (0, 0), the control points q_k and
+(a, 0) — natural (g'' = 0 at both ends) or clamped (g' = 0: the joint meets the rest of the
+contact line tangentially, so the split tool can continue along that line; the design uses it):
 
 * n-type, params (w1, h, w2): q = (w1, 0), ((w1 + a − w2)/2, h), (a − w2, 0) — a bump of height h
   (h > 0: a tenon of part A entering part B; h < 0 the reverse);
@@ -119,20 +120,23 @@ class PlanarProfile:
     b: float  # rise of p2 along u
     kind: str
     params: tuple
+    ends: str = "natural"  # "natural" | "clamped"
     spline: BSpline = field(init=False, repr=False)
 
     def __post_init__(self):
         self.params = tuple(float(v) for v in self.params)
         if len(self.params) != len(PARAM_NAMES[self.kind]):
             raise ValueError(f"{self.kind}-type takes {PARAM_NAMES[self.kind]}")
+        if self.ends not in ("natural", "clamped"):
+            raise ValueError(f"unknown end condition {self.ends!r}")
         xs, hs = control_points(self.kind, self.params, self.a)
-        self.spline = make_interp_spline(xs, hs, k=3, bc_type="natural")
+        self.spline = make_interp_spline(xs, hs, k=3, bc_type=self.ends)
 
     @classmethod
-    def from_contact(cls, p1, p2, u, prism_axis, kind: str, params) -> PlanarProfile:
+    def from_contact(cls, p1, p2, u, prism_axis, kind: str, params, ends: str = "natural") -> PlanarProfile:
         fr = PlanarFrame.from_contact(p1, p2, u, prism_axis)
         a, b, _ = fr.to_local(p2)
-        return cls(fr, float(a), float(b), kind, params)
+        return cls(fr, float(a), float(b), kind, params, ends)
 
     # --- the curve in the local frame -------------------------------------------------------
     @property

@@ -152,6 +152,8 @@ def extended_profile_spline(profile: PlanarProfile, ext: float):
     """y(x) on [−ext, a + ext] as a cubic B-spline: the profile, continued by its end tangents (exact)."""
     a, sp = profile.a, profile.spline
     inner = np.unique(sp.t)  # 0, interior breakpoints, a
+    if profile.ends == "clamped":  # y' continuous, y'' jumps at the ends: double knots there (C¹)
+        inner = np.concatenate([[inner[0]], inner, [inner[-1]]])
     t = np.concatenate([[-ext] * 4, inner, [a + ext] * 4])
     y0, y1 = float(profile.height(0.0)), float(profile.height(a))
     s0, s1 = float(profile.slope(0.0)), float(profile.slope(a))
@@ -298,13 +300,16 @@ def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0) -> SplitResult:
 # --- checks --------------------------------------------------------------------------------------------
 
 
-def joint_faces(shape, surface_shape, tol: float) -> list:
-    """Faces of ``shape`` whose interior sample points (:func:`_face_samples`) all lie on ``surface_shape``."""
+def joint_faces(shape, surface_shape, tol: float, touching=None) -> list:
+    """Faces of ``shape`` whose interior sample points (:func:`_face_samples`) all lie on ``surface_shape``
+    (and, with ``touching``, on that other part too: a tool continued along the contact line also
+    contains boundary faces of the union that only one part has)."""
     out = []
     for f in sub_shapes(shape, TopAbs_FACE):
         pts = _face_samples([f], 3)
         if pts and all(distance(BRepBuilderAPI_MakeVertex(p).Vertex(), surface_shape) < tol for p in pts):
-            out.append(f)
+            if touching is None or any(distance(BRepBuilderAPI_MakeVertex(p).Vertex(), touching) < tol for p in pts):
+                out.append(f)
     return out
 
 
@@ -364,8 +369,8 @@ def check_split(res: SplitResult, shape_a, shape_b, rel_tol: float = 1e-6, overl
     ov = common_volume(res.part_a, res.part_b)
     diag = float(np.linalg.norm(np.ptp(bbox_corners(res.union), axis=0)))
     gap_tol = 1e-6 * diag if gap_tol is None else gap_tol
-    fa = joint_faces(res.part_a, res.tool, gap_tol)
-    fb = joint_faces(res.part_b, res.tool, gap_tol)
+    fa = joint_faces(res.part_a, res.tool, gap_tol, res.part_b)
+    fb = joint_faces(res.part_b, res.tool, gap_tol, res.part_a)
     ca, cb = _as_one(fa) if fa else None, _as_one(fb) if fb else None
     gap = math.inf
     if ca is not None and cb is not None:

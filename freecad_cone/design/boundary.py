@@ -1,0 +1,85 @@
+"""Dense samples of a solid's boundary (OCP), for the realiser's distance-to-boundary constraint (Fig. 14).
+
+2D: the boundary of the section of the solid by the joint's plane, every ``spacing`` along each
+edge. 3D: points on every face on a (u, v) grid of about ``spacing``, kept when inside the face.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
+from OCP.BRepClass import BRepClass_FaceClassifier
+from OCP.BRepTools import BRepTools
+from OCP.GCPnts import GCPnts_AbscissaPoint
+from OCP.gp import gp_Dir, gp_Pln, gp_Pnt, gp_Pnt2d
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_ON
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS
+
+
+def _edge_points(edge, spacing: float) -> np.ndarray:
+    c = BRepAdaptor_Curve(edge)
+    t0, t1 = c.FirstParameter(), c.LastParameter()
+    length = GCPnts_AbscissaPoint.Length_s(c)
+    n = max(2, int(math.ceil(length / spacing)) + 1)
+    out = []
+    for t in np.linspace(t0, t1, n):  # uniform in the parameter: fine for lines and B-spline profiles
+        p = c.Value(float(t))
+        out.append((p.X(), p.Y(), p.Z()))
+    return np.array(out)
+
+
+def section_boundary(shape, origin, normal, spacing: float) -> np.ndarray:
+    sec = BRepAlgoAPI_Section(shape, gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal))))
+    sec.Build()
+    pts = []
+    exp = TopExp_Explorer(sec.Shape(), TopAbs_EDGE)
+    while exp.More():
+        pts.append(_edge_points(TopoDS.Edge_s(exp.Current()), spacing))
+        exp.Next()
+    if not pts:
+        raise ValueError("the joint's plane does not cut the parts")
+    return np.vstack(pts)
+
+
+def surface_boundary(shape, spacing: float) -> np.ndarray:
+    pts = []
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        face = TopoDS.Face_s(exp.Current())
+        surf = BRepAdaptor_Surface(face, True)
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+        p00, p10, p01 = (surf.Value(u, v) for u, v in ((u0, v0), (u1, v0), (u0, v1)))
+        lu = max(p00.Distance(p10), spacing)
+        lv = max(p00.Distance(p01), spacing)
+        nu, nv = max(2, int(math.ceil(lu / spacing)) + 1), max(2, int(math.ceil(lv / spacing)) + 1)
+        for u in np.linspace(u0, u1, nu):
+            for v in np.linspace(v0, v1, nv):
+                if BRepClass_FaceClassifier(face, gp_Pnt2d(float(u), float(v)), 1e-7).State() in (TopAbs_IN, TopAbs_ON):
+                    p = surf.Value(float(u), float(v))
+                    pts.append((p.X(), p.Y(), p.Z()))
+        exp.Next()
+        ex2 = TopExp_Explorer(face, TopAbs_EDGE)
+        while ex2.More():
+            pts.extend(map(tuple, _edge_points(TopoDS.Edge_s(ex2.Current()), spacing)))
+            ex2.Next()
+    return np.array(pts, float)
+
+
+def face_normals(face, n: int = 5) -> list[np.ndarray]:
+    """Unit normals on an n × n parameter grid of a face (for the prism test of curved faces)."""
+    from OCP.BRepLProp import BRepLProp_SLProps
+
+    surf = BRepAdaptor_Surface(face, True)
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    out = []
+    for u in np.linspace(u0, u1, n):
+        for v in np.linspace(v0, v1, n):
+            props = BRepLProp_SLProps(surf, float(u), float(v), 1, 1e-9)
+            if props.IsNormalDefined():
+                d = props.Normal()
+                out.append(np.array([d.X(), d.Y(), d.Z()]))
+    return out

@@ -1,0 +1,446 @@
+"""Kinematic design (MOCCA §6.2, Eq. 13): the required joint motion cones V̄ of every joint site.
+
+Each site's V̄ (in the joint frame: normal n̂ from A into B, tangents t_k, rotation axes
+a_k = t_k × n̂) is a polyhedral cone; per tangent k (one in 2D, two in 3D), at the contact centre c:
+
+* translational faces — B's removal directions between the angles β_lo and β_hi from n̂ towards
+  t_k; the faces' generalised normals are the forces g_lo = −sin β_lo n̂ + cos β_lo t_k and
+  g_hi = sin β_hi n̂ − cos β_hi t_k;
+* rotational faces — θ_lo v_n ≤ ω_k ≤ θ_hi v_n for the rotation ω_k about a_k (the paper's
+  rectangle/cuboid section): generalised normals −θ_lo n̂ + a_k (a moment) and θ_hi n̂ − a_k.
+  θ < 0 < θ is a push at a lever arm 1/|θ|; a θ of the "wrong" sign is a hook, which is what lets
+  a joint resist toppling with no other contact;
+* 3D also twist faces — n̂ ± τ times a moment about n̂ (τ = 0: no twist restraint, as a flat contact);
+* plus n̂ at the contact's corners, the flat contact's own faces (the joint keeps flat ends).
+
+Ψ = (β, θ, τ) per site, bounded so that V̄ ⊆ the planar contact's cone (β ∈ [−90°, 90°],
+θ within the contact's lever arms) with apertures β_hi − β_lo ≥ ``min_aperture_deg`` and
+θ_hi − θ_lo ≥ ``min_rotation_fraction`` of the flat contact's, so that V̄ stays realisable
+(Fig. 12's grey bound).
+
+Improvement over the paper: Eq. 13 minimises the motion-based energy E(w, V̄) — itself a maximum
+over motions, so a bilevel problem. By duality (Eq. 8) E = min_{λ ≥ 0} ½‖Σ λ_k f_k(Ψ) + w‖², so
+we minimise over (Ψ, λ, d) jointly: one smooth single-level NLP, solved with IPOPT (casadi).
+Phase 1 minimises the energy; if it reaches equilibrium, phase 2 keeps equilibrium as an
+equality — also under gravity tilted by ``robust_tilt_deg`` — and maximises the apertures, so
+the joints are as blunt as stability allows (a steeper lean needs sharper joints, Fig. 19),
+and a realisation that is slightly blunter than V̄ still stands.
+
+Assemblability (Eq. 12): each free part j has a removal direction e_j = −d_j (unit) with
+ĝ·e_j ≥ sin α for every translational face of its sites towards earlier parts, and n̂·e_j ≥ sin α
+for the planar contacts kept as they are.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..motion.equilibrium import StaticSystem
+from ..motion.tilt import tilted_gravity
+from .sites import JointSite, SiteReport
+
+MIN_APERTURE_DEG = 30.0
+MIN_ROTATION_FRACTION = 0.25
+ROBUST_TILT_DEG = 1.0
+TWIST_MAX = 0.5  # moment/(normal force × length scale) a 3D joint may resist about its normal
+ENERGY_TOL = 1e-9  # relative energy counted as equilibrium by the kinematic model
+
+
+@dataclass
+class SiteCone:
+    """The required motion cone V̄ of one site (angles in radians, θ per scaled length)."""
+
+    site: JointSite
+    beta_lo: np.ndarray  # per tangent
+    beta_hi: np.ndarray
+    theta_lo: np.ndarray
+    theta_hi: np.ndarray
+    twist: tuple[float, float] = (0.0, 0.0)
+
+    def translational_faces(self) -> list[np.ndarray]:
+        n = self.site.normal
+        out = []
+        for t, lo, hi in zip(self.site.tangents, self.beta_lo, self.beta_hi):
+            out.append(-math.sin(lo) * n + math.cos(lo) * t)
+            out.append(math.sin(hi) * n - math.cos(hi) * t)
+        return out
+
+    def face_rows(self, system: StaticSystem) -> np.ndarray:
+        """Generalised normals f_k (rows, in the system's coordinates) of V̄'s faces."""
+        s = self.site
+        base = _rows(system, s.normal, s.centre)
+        rows = [_rows(system, g, s.centre) for g in self.translational_faces()]
+        for k, t in enumerate(s.tangents):
+            m = _moment(system, np.cross(t, s.normal))
+            rows.append(-self.theta_lo[k] * base + m)
+            rows.append(self.theta_hi[k] * base - m)
+        rows += [_rows(system, s.normal, p) for p in s.corners]
+        if not system.planar:
+            m = _moment(system, s.normal)
+            rows.append(base + self.twist[1] * m)
+            rows.append(base - self.twist[0] * m)
+        return np.array(rows)
+
+    def aperture_deg(self) -> list[float]:
+        return [math.degrees(h - lo) for lo, h in zip(self.beta_lo, self.beta_hi)]
+
+    def to_dict(self) -> dict:
+        return {"beta_lo_deg": [math.degrees(b) for b in self.beta_lo],
+                "beta_hi_deg": [math.degrees(b) for b in self.beta_hi],
+                "theta_lo": [float(v) for v in self.theta_lo], "theta_hi": [float(v) for v in self.theta_hi],
+                "twist": list(self.twist), "aperture_deg": self.aperture_deg()}
+
+
+@dataclass
+class LoadCase:
+    w: np.ndarray  # generalised loads of all free parts (system columns)
+    parts: set[str] | None = None  # the stage's parts (None: all)
+
+
+@dataclass
+class KinematicResult:
+    cones: list[SiteCone]
+    directions: dict[str, np.ndarray]  # removal direction e_j = −d_j of each free part
+    energy: float  # relative energy (Σ over load cases of E / ½‖w‖²) of phase 1
+    equilibrium: bool
+    assemblable: bool
+    phase2: bool
+    status: str
+    notes: list[str] = field(default_factory=list)
+
+
+def _moment_matrix(system: StaticSystem, point) -> np.ndarray:
+    """M with rows(g, p) = M @ g: [g; ((p − ref)/L) × g], projected to the plane when planar."""
+    r = (np.asarray(point, float) - system.ref) / system.scale
+    skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    m = np.vstack([np.eye(3), skew])
+    if system.planar:
+        e1, e2, e3 = system.basis
+        return np.vstack([e1 @ m[:3], e2 @ m[:3], e3 @ m[3:]])
+    return m
+
+
+def _rows(system: StaticSystem, g, p) -> np.ndarray:
+    return _moment_matrix(system, p) @ np.asarray(g, float)
+
+
+def _moment(system: StaticSystem, axis) -> np.ndarray:
+    """The row of a pure unit moment about ``axis``."""
+    a = np.asarray(axis, float)
+    if system.planar:
+        return np.array([0.0, 0.0, a @ system.basis[2]])
+    return np.concatenate([np.zeros(3), a])
+
+
+def load_cases(system: StaticSystem, gravity, lateral_deg: float | None, stages: list[set[str]] | None
+               ) -> list[LoadCase]:
+    """Gravity (or gravity tilted by ``lateral_deg`` over azimuths) for the whole assembly or each stage."""
+    g = np.asarray(gravity, float) / np.linalg.norm(gravity)
+    dirs = [g] if not lateral_deg else tilted_gravities(system, g, lateral_deg)
+    cases = []
+    for d in dirs:
+        w = system.gravity_vector(d)
+        if stages is None:
+            cases.append(LoadCase(w))
+            continue
+        for st in stages:
+            cases.append(LoadCase(_stage_load(system, d, st), st))
+    return cases
+
+
+def tilted_gravities(system: StaticSystem, g, deg: float) -> list[np.ndarray]:
+    if system.planar:
+        axes = [system.basis[2], -system.basis[2]]
+    else:
+        e1, e2 = _perp(g)
+        axes = [math.cos(a) * e1 + math.sin(a) * e2 for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)]
+    return [tilted_gravity(g, ax, deg) for ax in axes]
+
+
+def _perp(v):
+    a = np.eye(3)[int(np.argmin(np.abs(v)))]
+    e1 = np.cross(v, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(v, e1)
+
+
+def _stage_load(system: StaticSystem, g, parts: set[str]) -> np.ndarray:
+    bodies = [b for b in system.structure.bodies if not b.grounded]
+    total = sum(b.weight for b in bodies)
+    return system.wrench_vector((b.name, g * b.weight / total, b.centroid) for b in bodies if b.name in parts)
+
+
+class KinematicDesign:
+    """Builds and solves Eq. 13 for one structure, its sites and its kept contacts."""
+
+    def __init__(self, system: StaticSystem, kept_system: StaticSystem | None, report: SiteReport,
+                 sequence: list[str], alpha_deg: float | None, min_aperture_deg: float = MIN_APERTURE_DEG,
+                 min_rotation_fraction: float = MIN_ROTATION_FRACTION, lower: dict[int, SiteCone] | None = None):
+        self.system, self.kept, self.report = system, kept_system, report
+        self.sites = report.sites
+        self.sequence = sequence
+        self.alpha = None if alpha_deg is None else math.radians(alpha_deg)
+        self.min_ap = math.radians(min_aperture_deg)
+        self.min_rot = min_rotation_fraction
+        self.lower = lower or {}  # site index -> a realised joint's cone, which V̄ must contain
+        self.nt = 1 if system.planar else 2
+
+    # ------------------------------------------------------------------------------------------
+    def bounds(self, site: JointSite) -> dict[str, list[tuple[float, float]]]:
+        """Per parameter family, per tangent, (low, high) bounds: V̄ ⊆ the flat contact's cone."""
+        h, L = math.pi / 2, self.system.scale
+        out = {"beta_lo": [(-h, h - self.min_ap)] * self.nt, "beta_hi": [(-h + self.min_ap, h)] * self.nt,
+               "theta_lo": [], "theta_hi": []}
+        for lo_x, hi_x in site.extents:
+            rmin, rmax = -L / max(hi_x, 1e-12), L / max(-lo_x, 1e-12)
+            out["theta_lo"].append((rmin, rmax - self.min_rot * (rmax - rmin)))
+            out["theta_hi"].append((rmin + self.min_rot * (rmax - rmin), rmax))
+        low = self.lower.get(site.index)
+        if low is not None:  # relaxed to the realised cone (MOCCA §6.3, last paragraph): V̄ ⊇ V
+            for key in ("beta_lo", "theta_lo"):
+                out[key] = [(a, max(a, min(b, v))) for (a, b), v in zip(out[key], getattr(low, key))]
+            for key in ("beta_hi", "theta_hi"):
+                out[key] = [(min(b, max(a, v)), b) for (a, b), v in zip(out[key], getattr(low, key))]
+        return out
+
+    def solve(self, cases: list[LoadCase], robust_cases: list[LoadCase] | None = None,
+              initial: KinematicResult | None = None, starts: int = 6, seed: int = 0) -> KinematicResult:
+        p1 = None
+        for start in self._starts(initial, starts, seed):
+            r = self._solve(cases, phase=1, initial=start)
+            if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
+                p1 = r
+            if p1.equilibrium and p1.assemblable:
+                break
+        if not p1.equilibrium or robust_cases is None:
+            return p1
+        p2 = self._solve(robust_cases, phase=2, initial=p1)
+        if p2.status == "Solve_Succeeded":
+            p2.energy = p1.energy
+            return p2
+        p2b = self._solve(cases, phase=2, initial=p1)
+        if p2b.status == "Solve_Succeeded":
+            p2b.energy = p1.energy
+            p2b.notes.append(f"robust phase 2 failed ({p2.status}); apertures maximised without the tilt margin")
+            return p2b
+        p1.notes.append(f"phase 2 failed ({p2.status}); kept the phase-1 cones")
+        return p1
+
+    def _starts(self, initial: KinematicResult | None, count: int, seed: int):
+        """Initial cones for the multi-start (phase 1 is non-convex: λ·f(Ψ) is bilinear)."""
+        if initial is not None:
+            yield initial
+        rng = np.random.default_rng(seed)
+        for k in range(count):
+            cones = []
+            for s in self.sites:
+                b = self.bounds(s)
+                vals = {}
+                for key, bb in b.items():
+                    lo, hi = np.array(bb).T
+                    frac = [0.999, 0.5, 0.75, 0.25][k] if k < 4 else rng.uniform(0.05, 0.95)
+                    if key.endswith("_lo"):
+                        frac = 1.0 - frac
+                    vals[key] = lo + frac * (hi - lo)
+                cones.append(SiteCone(s, vals["beta_lo"], vals["beta_hi"], vals["theta_lo"], vals["theta_hi"]))
+            yield KinematicResult(cones, {}, math.inf, False, False, False, "start")
+
+    def _solve(self, cases: list[LoadCase], phase: int, initial: KinematicResult | None) -> KinematicResult:
+        sysm, nt = self.system, self.nt
+        x, x0, lbx, ubx = [], [], [], []
+        g_expr, lbg, ubg = [], [], []
+
+        def var(name, n, lo, hi, start):
+            v = ca.SX.sym(name, n)
+            x.append(v)
+            lbx.extend(np.broadcast_to(lo, n).tolist())
+            ubx.extend(np.broadcast_to(hi, n).tolist())
+            x0.extend(np.clip(np.broadcast_to(start, n), np.broadcast_to(lo, n), np.broadcast_to(hi, n)).tolist())
+            return v
+
+        def cons(e, lo, hi):
+            g_expr.append(e)
+            n = e.shape[0]
+            lbg.extend([lo] * n)
+            ubg.extend([hi] * n)
+
+        params: dict[int, dict] = {}
+        prev = {c.site.index: c for c in initial.cones} if initial else {}
+        aperture_sum = 0
+        for s in self.sites:
+            b = self.bounds(s)
+            pc = prev.get(s.index)
+            ps = {}
+            for key, bb in b.items():
+                lo, hi = np.array(bb).T
+                start = getattr(pc, key) if pc is not None else 0.5 * (lo + hi)
+                ps[key] = var(f"{key}{s.index}", nt, lo, hi, start)
+            cons(ps["beta_hi"] - ps["beta_lo"], self.min_ap, math.pi)
+            rng_rot = np.array([hb[1] - la[0] for la, hb in zip(b["theta_lo"], b["theta_hi"])])
+            cons((ps["theta_hi"] - ps["theta_lo"]) / ca.DM(rng_rot), self.min_rot, 1.0)
+            aperture_sum = aperture_sum + ca.sum1(ps["beta_hi"] - ps["beta_lo"])
+            aperture_sum = aperture_sum + ca.sum1((ps["theta_hi"] - ps["theta_lo"]) / ca.DM(rng_rot))
+            if not sysm.planar:
+                ps["twist"] = var(f"tw{s.index}", 2, 0.0, TWIST_MAX, list(pc.twist) if pc is not None else 0.0)
+                aperture_sum = aperture_sum - ca.sum1(ps["twist"]) / TWIST_MAX
+            params[s.index] = ps
+
+        # removal directions of the free parts
+        dirs = {}
+        free = [n for n in self.sequence if n in sysm.col]
+        for name in free:
+            start = initial.directions[name] if initial and name in initial.directions else self._start_direction(name)
+            if sysm.planar:
+                e1, e2, _ = sysm.basis
+                th = var(f"th_{name}", 1, -10.0, 10.0, math.atan2(start @ e2, start @ e1))
+                dirs[name] = ca.cos(th) * ca.DM(e1) + ca.sin(th) * ca.DM(e2)
+            else:
+                e = var(f"e_{name}", 3, -1.0, 1.0, start)
+                cons(ca.dot(e, e), 1.0, 1.0)
+                dirs[name] = e
+
+        # face rows f_k(Ψ) as expressions
+        site_rows = {}
+        for s in self.sites:
+            ps = params[s.index]
+            m = ca.DM(_moment_matrix(sysm, s.centre))
+            n = ca.DM(s.normal)
+            base = ca.DM(_rows(sysm, s.normal, s.centre))
+            rows = []
+            for k, t in enumerate(s.tangents):
+                lo, hi = ps["beta_lo"][k], ps["beta_hi"][k]
+                rows.append(m @ (-ca.sin(lo) * n + ca.cos(lo) * ca.DM(t)))
+                rows.append(m @ (ca.sin(hi) * n - ca.cos(hi) * ca.DM(t)))
+                mom = ca.DM(_moment(sysm, np.cross(t, s.normal)))
+                rows.append(-ps["theta_lo"][k] * base + mom)
+                rows.append(ps["theta_hi"][k] * base - mom)
+            rows += [ca.DM(_rows(sysm, s.normal, p)) for p in s.corners]
+            if not sysm.planar:
+                mom = ca.DM(_moment(sysm, s.normal))
+                rows.append(base + ps["twist"][1] * mom)
+                rows.append(base - ps["twist"][0] * mom)
+            site_rows[s.index] = rows
+
+        # assemblability (Eq. 12)
+        if self.alpha is not None:
+            sa = math.sin(self.alpha)
+            for s in self.sites:
+                if s.part_b not in dirs:
+                    continue
+                lo, hi = params[s.index]["beta_lo"], params[s.index]["beta_hi"]
+                e = dirs[s.part_b]
+                for k, t in enumerate(s.tangents):
+                    t = ca.DM(t)
+                    n = ca.DM(s.normal)
+                    cons(ca.dot(-ca.sin(lo[k]) * n + ca.cos(lo[k]) * t, e), sa, ca.inf)
+                    cons(ca.dot(ca.sin(hi[k]) * n - ca.cos(hi[k]) * t, e), sa, ca.inf)
+            for c, _ in self.report.kept:
+                if c.part_b in dirs:
+                    cons(ca.dot(ca.DM(c.normal), dirs[c.part_b]), sa, ca.inf)
+
+        # energies (force form, Eq. 8) per load case
+        energy = 0
+        for ci, case in enumerate(cases):
+            res = ca.DM(case.w)
+            cols_keep = np.ones(sysm.nv, bool)
+            if case.parts is not None:
+                for name, c0 in sysm.col.items():
+                    if name not in case.parts:
+                        cols_keep[c0:c0 + sysm.dof] = False
+            for s in self.sites:
+                if case.parts is not None and not (self._in(s.part_a, case) and self._in(s.part_b, case)):
+                    continue
+                lam = var(f"l{ci}_{s.index}", len(site_rows[s.index]), 0.0, ca.inf, 0.1)
+                f = sum(lam[k] * r for k, r in enumerate(site_rows[s.index]))
+                res = res + self._place(f, s.part_a, s.part_b)
+            if self.kept is not None and self.kept.nrows:
+                rows = np.arange(self.kept.nrows)
+                if case.parts is not None:
+                    ok = [self._in(self.kept.structure.contacts[self.kept.row_contact[r]].part_a, case)
+                          and self._in(self.kept.structure.contacts[self.kept.row_contact[r]].part_b, case)
+                          for r in rows]
+                    rows = rows[np.array(ok, bool)] if len(rows) else rows
+                if len(rows):
+                    lam = var(f"k{ci}", len(rows), 0.0, ca.inf, 0.1)
+                    bt = ca.DM(self.kept.B[rows].T.toarray())
+                    res = res + bt @ lam
+            idx = np.flatnonzero(cols_keep).tolist()
+            res = res[idx]
+            scale = 0.5 * float(case.w @ case.w) or 1.0
+            if phase == 1:
+                energy = energy + 0.5 * ca.dot(res, res) / scale
+            else:
+                cons(res, 0.0, 0.0)
+
+        if phase == 1:
+            f_obj = energy - 1e-6 * aperture_sum
+        else:
+            f_obj = -aperture_sum
+        X = ca.vertcat(*x)
+        G = ca.vertcat(*g_expr) if g_expr else ca.SX(0, 1)
+        opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
+                "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-8}
+        solver = ca.nlpsol("kinematic", "ipopt", {"x": X, "f": f_obj, "g": G}, opts)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        status = solver.stats()["return_status"]
+        xv = np.array(sol["x"]).ravel()
+        vals = ca.Function("vals", [X], [energy if phase == 1 else ca.SX(0)])
+        e_val = float(vals(xv)) if phase == 1 else 0.0
+
+        cones = []
+        for s in self.sites:
+            ps = params[s.index]
+            fv = {key: np.array(ca.Function("v", [X], [v])(xv)).ravel() for key, v in ps.items()}
+            tw = (float(fv["twist"][0]), float(fv["twist"][1])) if "twist" in fv else (0.0, 0.0)
+            cones.append(SiteCone(s, fv["beta_lo"], fv["beta_hi"], fv["theta_lo"], fv["theta_hi"], tw))
+        directions = {}
+        for name, e in dirs.items():
+            fe = ca.Function("e", [X], [e])
+            v = np.array(fe(xv)).ravel()
+            directions[name] = v / np.linalg.norm(v)
+        feasible = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        assemblable = self.alpha is None or (feasible and self._assemblable(cones, directions))
+        eq = (e_val <= ENERGY_TOL * len(cases)) if phase == 1 else feasible
+        return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status)
+
+    # ------------------------------------------------------------------------------------------
+    @staticmethod
+    def _in(name: str, case: LoadCase) -> bool:
+        return case.parts is None or name in case.parts
+
+    def _place(self, f, part_a: str, part_b: str):
+        sysm = self.system
+        out = ca.DM.zeros(sysm.nv, 1)
+        out = ca.SX(out)
+        if part_b in sysm.col:
+            c = sysm.col[part_b]
+            out[c:c + sysm.dof] = out[c:c + sysm.dof] + f
+        if part_a in sysm.col:
+            c = sysm.col[part_a]
+            out[c:c + sysm.dof] = out[c:c + sysm.dof] - f
+        return out
+
+    def _start_direction(self, name: str) -> np.ndarray:
+        """The mean normal of the part's contacts towards earlier parts (else up against gravity)."""
+        ns = [s.normal for s in self.sites if s.part_b == name]
+        ns += [c.normal for c, _ in self.report.kept if c.part_b == name]
+        v = np.sum(ns, axis=0) if ns else np.array([0.0, 0.0, 1.0])
+        if self.system.planar:
+            e3 = self.system.basis[2]
+            v = v - (v @ e3) * e3
+        nv = np.linalg.norm(v)
+        return v / nv if nv > 1e-12 else np.array(self.system.basis[0] if self.system.planar else [0.0, 0.0, 1.0])
+
+    def _assemblable(self, cones: list[SiteCone], directions: dict[str, np.ndarray], tol: float = 1e-6) -> bool:
+        sa = math.sin(self.alpha)
+        for c in cones:
+            e = directions.get(c.site.part_b)
+            if e is None:
+                continue
+            if any(g @ e < sa - tol for g in c.translational_faces()):
+                return False
+        return all(c.normal @ directions[c.part_b] >= sa - tol for c, _ in self.report.kept if c.part_b in directions)

@@ -1,0 +1,379 @@
+"""Cone-joint design of an assembly (MOCCA §6): kinematic design ⇄ geometric realisation ⇄ solids.
+
+``design_assembly`` takes the pure model (or OCP shapes) with planar contacts and returns new
+solids for the parts it changed, with one cone joint per designable contact:
+
+1. sites (:mod:`.sites`) from the contacts, oriented by the assembly sequence;
+2. kinematic design (:mod:`.kinematic`, Eq. 13): the required joint motion cones V̄ and removal
+   directions, for gravity, for lateral tilts (``lateral_deg``) or for every stage (``support_free``);
+3. geometric realisation (:mod:`.realize`, Eq. 18–19), site by site on the current solids, so that
+   a joint keeps its margin from the boundary of the two parts — which includes the joints already
+   made (the paper's "a certain distance to one another", Fig. 10d);
+4. solids: the union of the two parts split by the exact B-spline joint surface (:mod:`.solids`),
+   each split checked (valid, closed, volumes conserved, no overlap, faces meet);
+5. verdicts on the realised solids, independent of the kinematic model: contacts detected afresh
+   (curved faces densely sampled), the force-based equilibrium test and the disassembly cones;
+6. if they fail: the parts' volumes and centroids are updated from the realised solids, V̄'s
+   bounds are relaxed to the realised cones of the joints that missed them, and 2–5 repeat.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import ModelError
+from ..model import Assembly
+from ..motion import shapes as S
+from ..motion.analysis import assemblability
+from ..motion.cones import SAMPLES_2D, SAMPLES_3D
+from ..motion.equilibrium import StaticSystem
+from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_assembly, from_shapes, parse_density
+from .boundary import section_boundary, surface_boundary
+from .joint_cone import planar_exact_cone
+from .kinematic import ROBUST_TILT_DEG, KinematicDesign, KinematicResult, SiteCone, load_cases
+from .profiles import N_TYPE, Z_TYPE
+from .realize import (
+    BoundaryDistance,
+    PatchSite,
+    PlanarSite,
+    Realisation,
+    realise_patch,
+    realise_planar,
+    realised_cone_box,
+)
+from .sites import JointSite, find_sites
+
+MAX_ITERATIONS = 4
+DEFAULT_ALPHA_DEG = 5.0
+
+
+@dataclass
+class JointDesign:
+    site: JointSite
+    required: SiteCone
+    realisation: Realisation
+    half_angle_deg: float  # of the realised joint's translational cone
+    axis: np.ndarray
+    split_problems: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"parts": [self.site.part_a, self.site.part_b], "type": self.realisation.kind,
+                "u": [float(v) for v in self.realisation.u], "params": self.realisation.params,
+                "required": self.required.to_dict(),
+                "realized": {"half_angle_deg": self.half_angle_deg, "axis": [float(v) for v in self.axis],
+                             "distance": self.realisation.distance, "feasible": self.realisation.feasible,
+                             "split_problems": list(self.split_problems)},
+                "contact": self.site.to_dict()}
+
+
+@dataclass
+class DesignResult:
+    parts: dict[str, object]  # name -> new OCP solid (world coordinates), for the parts changed
+    joints: list[JointDesign]
+    equilibrium_before: bool
+    equilibrium_after: bool
+    assemblable_before: bool
+    assemblable_after: bool
+    energy_before: float
+    energy_after: float
+    energy_history: list[float]
+    kinematic: KinematicResult | None
+    disassembly_after: dict[str, dict]
+    sequence: list[str]
+    planar: bool
+    alpha_deg: float | None
+    kept: list[dict]
+    iterations: int
+    time_s: dict[str, float]
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {
+            "equilibrium_before": self.equilibrium_before, "equilibrium_after": self.equilibrium_after,
+            "assemblable_before": self.assemblable_before, "assemblable_after": self.assemblable_after,
+            "energy_before": self.energy_before, "energy_after": self.energy_after,
+            "energy_history": list(self.energy_history), "iterations": self.iterations,
+            "joints": [j.to_dict() for j in self.joints], "parts": sorted(self.parts),
+            "disassembly_after": self.disassembly_after, "sequence": self.sequence, "planar": self.planar,
+            "alpha_deg": self.alpha_deg, "kept_contacts": self.kept, "time_s": self.time_s, "notes": self.notes,
+            "removal_directions": ({k: [float(x) for x in v] for k, v in self.kinematic.directions.items()}
+                                   if self.kinematic else {}),
+        }
+
+    def summary(self) -> str:
+        lines = [f"cone-joint design: {len(self.joints)} joint(s), {'planar' if self.planar else '3D'}, "
+                 f"{self.iterations} iteration(s)",
+                 f"equilibrium: before {self.equilibrium_before}, after {self.equilibrium_after} "
+                 f"(relative energy {self.energy_before:.3g} -> {self.energy_after:.3g})",
+                 f"assemblable (alpha {self.alpha_deg}): before {self.assemblable_before}, after {self.assemblable_after}"]
+        for j in self.joints:
+            lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, cone {j.half_angle_deg:.1f} deg"
+                         + ("" if j.realisation.feasible else " (constraints not met)"))
+        lines += [f"  kept {k['parts'][0]} - {k['parts'][1]}: {k['reason']}" for k in self.kept]
+        lines += [f"note: {n}" for n in self.notes]
+        lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.time_s.items()))
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------------
+
+
+def _world_shapes(model: Assembly) -> list[tuple[str, object]]:
+    out = []
+    for part in model.parts.values():
+        if not part.brep:
+            raise ModelError(f"part '{part.label or part.name}' has no BREP shape (read the assembly with its BREP)")
+        out.append((part.name, S.transformed(S.shape_from_brep(part.brep), part.placement)))
+    return out
+
+
+def _structure_of(shapes: dict[str, object], names: list[str], grounded, density, planar_axis):
+    st = from_shapes([(n, shapes[n]) for n in names], grounded, density)
+    if planar_axis is not None and st.prism_axis is None:
+        st = replace(st, prism_axis=planar_axis)
+    return st
+
+
+def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha):
+    system = StaticSystem(structure, planar=planar)
+    w = system.gravity_vector(gravity)
+    force = system.force(w)
+    cones = assemblability(structure, seq, alpha)
+    dis = {n: {"half_angle_deg": float(c.half_angle_deg), "assemblable": bool(ok),
+               "axis": None if c.axis is None else [float(x) for x in c.axis]}
+           for n, (c, ok) in cones.items() if not structure.body(n).grounded}
+    return force, all(d["assemblable"] for d in dis.values()), dis
+
+
+def _with_mass(structure: Structure, shapes: dict[str, object]) -> Structure:
+    bodies = []
+    for b in structure.bodies:
+        vol, c = S.volume_centroid(shapes[b.name])
+        bodies.append(Body(b.name, vol, c, b.density, b.grounded))
+    return replace(structure, bodies=bodies)
+
+
+def _planar_site(site: JointSite, union, axis, spacing) -> PlanarSite:
+    pts = section_boundary(union, site.centre, axis, spacing)
+    rel = pts - site.centre
+    along = rel @ site.tangents[0]
+    lo, hi = site.extents[0]
+    inside = (along > lo) & (along < hi)
+    depth = rel[inside] @ site.normal if np.any(inside) else np.array([0.0])
+    return PlanarSite(site.corners[0], site.corners[1], site.normal, site.tangents[0], np.asarray(axis, float),
+                      BoundaryDistance(pts), float(max(0.0, -depth.min())), float(max(0.0, depth.max())))
+
+
+def _patch_site(site: JointSite, union, spacing) -> PatchSite:
+    pts = surface_boundary(union, spacing)
+    rel = pts - site.centre
+    depth = rel @ site.normal
+    tang = np.linalg.norm(rel - np.outer(depth, site.normal), axis=1)
+    near = tang < 0.5 * site.span
+    d = depth[near] if np.any(near) else np.array([0.0])
+    return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts),
+                     float(max(0.0, -d.min())), float(max(0.0, d.max())))
+
+
+def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
+    """The common extrusion axis of a planar assembly: every face's normal is ±axis (caps) or
+    ⊥ axis (sides), the axis is ⊥ gravity and, among such axes (a box is a prism three ways),
+    the one along which every part has the same extent (a slab of equal thickness).
+
+    Needed for stacks, whose contact normals are all parallel and so do not fix the plane."""
+    normals = []
+    for _, shape in shapes:
+        for face in S.faces(shape):
+            pl = S.face_plane(face)
+            if pl is not None:
+                normals.append(pl[1])
+                continue
+            from .boundary import face_normals
+
+            normals.extend(face_normals(face))
+    normals = np.array(normals)
+    cands = []
+    for cand in normals:
+        if abs(cand @ gravity) > 1e-9 or any(abs(abs(cand @ c) - 1) < 1e-9 for c in cands):
+            continue
+        dots = np.abs(normals @ cand)
+        if np.all((dots < 1e-7) | (dots > 1 - 1e-7)):
+            cands.append(cand * np.sign(cand[int(np.argmax(np.abs(cand)))]))
+    if not cands:
+        return None
+
+    def spread(axis):
+        ext = np.array([[(S.bounding_box(s)[0] @ axis), (S.bounding_box(s)[1] @ axis)] for _, s in shapes])
+        return float(np.ptp(ext[:, 0]) + np.ptp(ext[:, 1]))
+
+    return min(cands, key=spread)
+
+
+def _kinds(joint_type: str):
+    if joint_type == "auto":
+        return (N_TYPE, Z_TYPE)
+    if joint_type in (N_TYPE, Z_TYPE):
+        return (joint_type,)
+    raise ModelError(f"unknown joint type '{joint_type}' (use n, z or auto)")
+
+
+def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str, object]] | None = None,
+                    grounded: Sequence[str] = (), alpha_deg: float | None = DEFAULT_ALPHA_DEG,
+                    joint_type: str = "auto", sequence: Sequence[str] | None = None,
+                    lateral_deg: float | None = None, support_free: bool = False, gravity=(0.0, 0.0, -1.0),
+                    density: float | None = None, max_iterations: int = MAX_ITERATIONS,
+                    robust_tilt_deg: float = ROBUST_TILT_DEG, samples_2d: int = SAMPLES_2D,
+                    samples_3d: int = SAMPLES_3D) -> DesignResult:
+    """Design cone joints for the assembly (module docstring). Either ``model`` (parts need BREP)
+    or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names."""
+    t_start = time.perf_counter()
+    times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
+    kinds = _kinds(joint_type)
+    if model is not None:
+        named = _world_shapes(model)
+        grounded = list(model.grounded)
+        dens = {p.name: density if density is not None else
+                (parse_density(p.material.get("Density")) or DEFAULT_DENSITY) for p in model.parts.values()}
+        structure = from_assembly(model, density=density)
+    elif shapes is not None:
+        named = [(n, getattr(s, "wrapped", s)) for n, s in shapes]
+        dens = density if density is not None else DEFAULT_DENSITY
+        structure = from_shapes(named, grounded, dens)
+    else:
+        raise TypeError("design_assembly needs a model or shapes")
+    original = dict(named)
+    names = [n for n, _ in named]
+    seq = list(sequence) if sequence is not None else [n for n in names if n in set(grounded)] + \
+        [n for n in names if n not in set(grounded)]
+    structure = structure.reordered(seq)
+    seq = structure.names
+    g = np.asarray(gravity, float) / np.linalg.norm(gravity)
+    axis = structure.prism_axis
+    if axis is None:
+        axis = prism_axis_of_shapes(named, g)
+        structure = replace(structure, prism_axis=axis)
+    planar = axis is not None and abs(g @ axis) < 1e-9
+    if not structure.contacts:
+        raise ModelError("the parts do not touch: no contact to turn into a joint")
+
+    t0 = time.perf_counter()
+    force0, assm0, _ = _verdicts(structure, planar, g, seq, alpha_deg)
+    times["verification"] += time.perf_counter() - t0
+    report = find_sites(structure, seq, planar)
+    if not report.sites:
+        raise ModelError("no contact is large enough for a joint: "
+                         + "; ".join(f"{c.part_a}-{c.part_b}: {r}" for c, r in report.kept))
+    kept = [{"parts": [c.part_a, c.part_b], "reason": r} for c, r in report.kept]
+    free = [n for n in seq if not structure.body(n).grounded]
+    stages = None
+    if support_free:
+        gset = set(structure.grounded)
+        stages = [gset | set(free[:k]) for k in range(1, len(free) + 1)]
+
+    lower: dict[int, SiteCone] = {}
+    kin_struct = structure
+    history, best = [], None
+    notes: list[str] = []
+    spacing = 0.01 * structure.length_scale
+    for it in range(1, max_iterations + 1):
+        t0 = time.perf_counter()
+        system = StaticSystem(kin_struct, planar=planar)
+        kept_sys = StaticSystem(replace(kin_struct, contacts=[c for c, _ in report.kept]), planar=planar)
+        kd = KinematicDesign(system, kept_sys, report, seq, alpha_deg, lower=lower)
+        cases = load_cases(system, g, lateral_deg, stages)
+        robust = load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages) if robust_tilt_deg else None
+        kin = kd.solve(cases, robust, initial=best.kinematic if best else None)
+        history.append(kin.energy)
+        times["kinematic"] += time.perf_counter() - t0
+        if not kin.equilibrium:
+            notes.append(f"iteration {it}: the kinematic design found no equilibrium (relative energy "
+                         f"{kin.energy:.3g}); realising the best cones found")
+
+        current = dict(original)
+        joints = []
+        for cone in kin.cones:
+            site = cone.site
+            a, b = site.part_a, site.part_b
+            t0 = time.perf_counter()
+            from .solids import fuse
+
+            union = fuse(current[a], current[b])
+            direction = kin.directions.get(b)
+            if planar:
+                ps = _planar_site(site, union, axis, spacing)
+                rz = realise_planar(cone, ps, system, direction, alpha_deg, kinds=kinds, n_samples=samples_2d)
+            else:
+                ps = _patch_site(site, union, 2 * spacing)
+                rz = realise_patch(cone, ps, system, direction, alpha_deg, n_samples=samples_3d)
+            rz.site_index = site.index
+            times["realization"] += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            new_a, new_b, problems = _split(rz, current[a], current[b], union, planar, site)
+            times["solids"] += time.perf_counter() - t0
+            if not problems:
+                current[a], current[b] = new_a, new_b
+            if planar:
+                half, ax = planar_exact_cone(rz.geometry)
+            else:
+                from .joint_cone import patch_exact_half_angle
+
+                half, ax = patch_exact_half_angle(rz.geometry), rz.geometry.u
+            joints.append(JointDesign(site, cone, rz, float(half), np.asarray(ax, float), problems))
+
+        t0 = time.perf_counter()
+        changed = {n: s for n, s in current.items() if s is not original[n]}
+        after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
+        force1, assm1, dis1 = _verdicts(after, planar, g, seq, alpha_deg)
+        times["verification"] += time.perf_counter() - t0
+        result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
+                              force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,
+                              alpha_deg, kept, it, times, notes)
+        best = result
+        if force1.equilibrium and (alpha_deg is None or assm1):
+            break
+        # iterate: masses from the realised solids; V̄ ⊇ each realised cone that missed its V̄
+        kin_struct = _with_mass(structure, current)
+        for j in joints:
+            if j.realisation.distance > 1e-6 or not j.realisation.feasible:
+                lower[j.site.index] = realised_cone_box(j.realisation.rows, j.realisation.normals, j.required, system)
+        notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")
+    best.time_s = {**times, "total": time.perf_counter() - t_start}
+    return best
+
+
+def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite):
+    from .solids import check_split, patch_joint_shell, planar_joint_tool, split_union
+
+    try:
+        if planar:
+            tool, _ = planar_joint_tool(rz.geometry, union)
+        else:
+            big = _grown_polygon(site, union)
+            tool, _ = patch_joint_shell(rz.geometry, big)
+        res = split_union(shape_a, shape_b, tool)
+        chk = check_split(res, shape_a, shape_b)
+        if chk.problems:
+            return shape_a, shape_b, list(chk.problems)
+        return res.part_a, res.part_b, []
+    except (RuntimeError, ValueError) as exc:
+        return shape_a, shape_b, [f"split failed: {exc}"]
+
+
+def _grown_polygon(site: JointSite, union) -> np.ndarray:
+    """A square in the contact plane larger than the union, for the 3D joint shell."""
+    from .solids import bbox_corners
+
+    diag = float(np.linalg.norm(np.ptp(bbox_corners(union), axis=0)))
+    t1, t2 = site.tangents
+    c = site.centre
+    r = diag
+    return np.array([c + r * (sx * t1 + sy * t2) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+
+
+def angle_between(a, b) -> float:
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b))))))

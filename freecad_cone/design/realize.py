@@ -1,0 +1,313 @@
+"""Geometric realisation (MOCCA §6.3, Eq. 18–19): joint geometry whose motion cone fits V̄.
+
+Per site, given the required cone's face normals {f_k} (kinematic design) and the removal
+direction e of part B, find joint parameters Φ minimising
+
+    Σ_k dist(cone({n_l(Φ)}), f̂_k),   dist = min_{λ ≥ 0} ‖f̂_k − Σ λ_l n_l‖²        (Eq. 18, 19)
+
+subject to n̂_l · e ≥ sin α for every sampled normal (Eq. 17: the removal cone K(e, α) stays
+inside the joint's translational cone) and soundness: every point of the joint curve away from
+its flat ends at least ``margin`` inside the union of the two parts (the paper's signed distance
+to the union's boundary, Fig. 14) and every profile interval at least ``min_width`` wide.
+
+Each distance is a non-negative least-squares problem with 3 (2D) or 6 (3D) rows and ~50/200
+columns: ``scipy.optimize.nnls`` (Lawson–Hanson active set) solves it exactly in microseconds,
+where setting up an osqp problem per distance would cost more than the solve; that is why it is
+used here instead of osqp. f̂_k are the unit face normals, so every face counts alike.
+
+Search (the paper: "try as many initial values as possible"): a grid over Φ — the tilt of the
+principal direction u from the contact normal, the widths and the heights — with the
+constraints as penalties, then Nelder–Mead from the best few grid points.
+
+2D joints are n- or z-type profiles (:class:`profiles.PlanarProfile`); 3D joints the n-type
+bicubic patch over a rectangle inscribed in the contact (:class:`profiles.BicubicPatch`), with
+u the contact normal and parameters (inset, h).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linprog, minimize, nnls
+from scipy.spatial import cKDTree
+
+from ..motion.cones import SAMPLES_2D, SAMPLES_3D, generalized_normals, planar_generalized_normals
+from ..motion.equilibrium import StaticSystem
+from .kinematic import SiteCone
+from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, PlanarProfile, inscribed_rectangle
+
+MAX_TILT_DEG = 60.0
+MARGIN_FRACTION = 0.08  # of the contact's span
+MIN_WIDTH_FRACTION = 0.08
+PENALTY = 1e3
+#: weight of the tie-break towards blunt joints: a sharper joint always has a larger cone(N), so
+#: Eq. 18 alone cannot tell a joint that is just sharp enough from the sharpest one allowed
+SHARPNESS = 1e-3
+
+
+def _sharpness(normals, e, u) -> float:
+    """1 − min_l n̂_l·e: 0 for a flat joint facing the removal direction, larger for steeper flanks."""
+    d = np.asarray(u if e is None else e, float)
+    return float(1.0 - np.min(normals @ d))
+
+
+@dataclass
+class Realisation:
+    site_index: int
+    kind: str  # "n" | "z" | "patch-n"
+    params: dict
+    u: np.ndarray
+    distance: float  # Σ_k dist (Eq. 18) at the optimum
+    feasible: bool  # constraints met (assemblability of the samples and soundness)
+    geometry: object  # PlanarProfile | BicubicPatch
+    points: np.ndarray
+    normals: np.ndarray
+    rows: np.ndarray  # generalised normals of the samples (system coordinates)
+    evaluations: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"site": self.site_index, "type": self.kind, "params": self.params,
+                "u": [float(v) for v in self.u], "distance": self.distance, "feasible": self.feasible,
+                "evaluations": self.evaluations, "notes": list(self.notes)}
+
+
+class BoundaryDistance:
+    """Unsigned distance to the boundary of the union of two parts in the joint's plane (2D) or to
+    its surface (3D), from dense boundary samples (KD-tree), minus the sampling's chord error."""
+
+    def __init__(self, boundary_points: np.ndarray):
+        self.pts = np.asarray(boundary_points, float)
+        self.tree = cKDTree(self.pts)
+        d, _ = self.tree.query(self.pts, k=2)
+        self.err = 0.5 * float(np.max(d[:, 1])) if len(self.pts) > 1 else 0.0
+
+    def __call__(self, p) -> np.ndarray:
+        d, _ = self.tree.query(np.atleast_2d(p))
+        return np.maximum(d - self.err, 0.0)
+
+
+def _unit_rows(f: np.ndarray) -> np.ndarray:
+    return f / np.linalg.norm(f, axis=1, keepdims=True)
+
+
+def cone_distance(rows: np.ndarray, faces: np.ndarray) -> float:
+    """Σ_k min_{λ ≥ 0} ‖f_k − rowsᵀ λ‖² (Eq. 19) for unit ``faces``."""
+    a = rows.T
+    return float(sum(nnls(a, f)[1] ** 2 for f in faces))
+
+
+def _lp_max(obj, a_ub, a_eq, n) -> float | None:
+    """max obj·v s.t. a_ub v ≥ 0, a_eq v = 1 (v boxed, so a cone that is unbounded gives the box)."""
+    res = linprog(-obj, A_ub=-a_ub, b_ub=np.zeros(len(a_ub)), A_eq=a_eq[None, :], b_eq=[1.0],
+                  bounds=[(-1e3, 1e3)] * n, method="highs")
+    return -res.fun if res.status == 0 else None
+
+
+def realised_cone_box(rows: np.ndarray, normals: np.ndarray, site_cone: SiteCone, system: StaticSystem) -> SiteCone:
+    """The smallest V̄-shaped box containing a realised joint's cone V = {v: rows v ≥ 0} (small LPs):
+    per tangent the extreme removal angles of T(V) (from the sample normals) and the extreme
+    rotation ratios θ = ω_k / v_n of V's section at v_n = 1. Used to relax V̄'s bounds (§6.3)."""
+    from .kinematic import _moment, _rows
+
+    s = site_cone.site
+    n = s.normal
+    blo, bhi, tlo, thi = [], [], [], []
+    # translations v = n̂ + Σ x_k t_k: normals·(n̂ + X x) ≥ 0 ⇔ (normals·X) x ≥ −normals·n̂
+    tx = np.array(s.tangents).T
+    a_ub = normals @ tx
+    b0 = normals @ n
+    for k in range(len(s.tangents)):
+        ext = []
+        for sign in (-1.0, 1.0):
+            obj = np.zeros(len(s.tangents))
+            obj[k] = -sign
+            res = linprog(obj, A_ub=-a_ub, b_ub=b0, bounds=[(-1e3, 1e3)] * len(s.tangents), method="highs")
+            ext.append(math.atan(sign * -res.fun) if res.status == 0 else sign * math.pi / 2)
+        blo.append(ext[0])
+        bhi.append(ext[1])
+        base = _rows(system, n, s.centre)
+        mom = _moment(system, np.cross(s.tangents[k], n))
+        lo = _lp_max(-mom, rows, base, rows.shape[1])
+        hi = _lp_max(mom, rows, base, rows.shape[1])
+        tlo.append(-lo if lo is not None else site_cone.theta_lo[k])
+        thi.append(hi if hi is not None else site_cone.theta_hi[k])
+    return SiteCone(s, np.array(blo), np.array(bhi), np.array(tlo), np.array(thi), site_cone.twist)
+
+
+# ---------------------------------------------------------------------------------------------------
+# 2D
+
+
+@dataclass
+class PlanarSite:
+    """What the 2D realiser needs of a site: the contact segment, its frame, the union's boundary."""
+
+    p1: np.ndarray
+    p2: np.ndarray
+    normal: np.ndarray
+    tangent: np.ndarray
+    prism_axis: np.ndarray
+    boundary: BoundaryDistance
+    depth_a: float  # extent of the union below the contact line (along −n̂)
+    depth_b: float
+
+
+def planar_profile(ps: PlanarSite, tilt: float, kind: str, params) -> PlanarProfile:
+    u = math.cos(tilt) * ps.normal + math.sin(tilt) * ps.tangent
+    p1, p2 = ps.p1, ps.p2
+    return PlanarProfile.from_contact(p1, p2, u, ps.prism_axis, kind, params, ends="clamped")
+
+
+def _profile_samples(profile: PlanarProfile, n: int):
+    xs = np.linspace(0.0, profile.a, n)
+    return xs, profile.point(xs), profile.normal(xs)
+
+
+def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
+                   kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
+                   min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 3,
+                   refine: int = 3) -> Realisation:
+    faces = _unit_rows(site_cone.face_rows(system))
+    span = float(np.linalg.norm(ps.p2 - ps.p1))
+    margin = MARGIN_FRACTION * span if margin is None else margin
+    min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
+    sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
+    e = None if direction is None else np.asarray(direction, float)
+    evals = [0]
+
+    def evaluate(kind, z):
+        evals[0] += 1
+        tilt = z[0]
+        try:
+            prof = planar_profile(ps, tilt, kind, z[1:])
+        except ValueError:
+            return math.inf, None
+        a = prof.a
+        xs, pts, nrm = _profile_samples(prof, n_samples)
+        viol = 0.0
+        ctrl, _ = _control(kind, z[1:], a)
+        gaps = np.diff(ctrl)
+        viol += float(np.sum(np.clip(min_width - gaps, 0, None) ** 2)) / span ** 2
+        inner = (xs > ctrl[1]) & (xs < ctrl[-2])
+        if np.any(inner):
+            d = ps.boundary(pts[inner])
+            viol += float(np.sum(np.clip(margin - d, 0, None) ** 2)) / span ** 2
+        if e is not None:
+            viol += float(np.sum(np.clip(sin_a - nrm @ e, 0, None) ** 2))
+        rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
+        dist = cone_distance(rows, faces)
+        return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, prof.frame.ey), (prof, pts, nrm, rows, dist, viol)
+
+    best = []
+    tilt_max = math.radians(max_tilt_deg)
+    hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
+    for kind in kinds:
+        n_int = 4 if kind == N_TYPE else 5
+        wmax = (span - (n_int - 2) * min_width) / 2
+        if wmax <= min_width:
+            continue
+        tilts = np.linspace(-tilt_max, tilt_max, 2 * grid + 1)
+        ws = np.linspace(min_width, wmax, grid)
+        hs = np.linspace(-hmax, hmax, 2 * grid + 1)
+        for t in tilts:
+            for w1 in ws:
+                for w2 in ws:
+                    if kind == N_TYPE:
+                        cands = [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
+                    else:
+                        cands = [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
+                    for z in cands:
+                        val, _ = evaluate(kind, np.array(z))
+                        best.append((val, kind, np.array(z)))
+    if not best:
+        raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
+    best.sort(key=lambda b: b[0])
+    results = []
+    for val, kind, z in best[:refine]:
+        scale = np.array([tilt_max] + [span] * (len(z) - 1))
+        res = minimize(lambda y, k=kind: evaluate(k, y * scale)[0], z / scale, method="Nelder-Mead",
+                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 400})
+        zz = res.x * scale
+        v, info = evaluate(kind, zz)
+        if info is None or v > val:
+            zz, (v, info) = z, evaluate(kind, z)
+        results.append((v, kind, zz, info))
+    v, kind, z, (prof, pts, nrm, rows, dist, viol) = min(results, key=lambda r: r[0])
+    params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
+    params["tilt_deg"] = math.degrees(float(z[0]))
+    rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= 1e-10, prof, pts, nrm, rows, evals[0])
+    if viol > 1e-10:
+        rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
+    return rz
+
+
+def _control(kind, params, a):
+    from .profiles import control_points
+
+    return control_points(kind, params, a)
+
+
+# ---------------------------------------------------------------------------------------------------
+# 3D (n-type patch)
+
+
+@dataclass
+class PatchSite:
+    polygon: np.ndarray  # contact polygon (world)
+    normal: np.ndarray
+    boundary: BoundaryDistance
+    depth_a: float
+    depth_b: float
+
+
+def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, direction, alpha_deg: float | None,
+                  n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9) -> Realisation:
+    faces = _unit_rows(site_cone.face_rows(system))
+    corner, e1, e2, l1, l2 = inscribed_rectangle(ps.polygon, ps.normal)
+    span = min(l1, l2)
+    margin = MARGIN_FRACTION * span if margin is None else margin
+    sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
+    e = None if direction is None else np.asarray(direction, float)
+    flat = np.asarray(ps.polygon, float)
+    flat_rows = generalized_normals(flat, np.tile(ps.normal, (len(flat), 1)), system.ref, system.scale)
+    hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
+    evals = [0]
+    m = max(2, int(round(math.sqrt(n_samples))))
+    st = np.linspace(0, 1, m)
+    S, T = (g.ravel() for g in np.meshgrid(st, st, indexing="ij"))
+
+    def evaluate(z):
+        evals[0] += 1
+        inset, h = float(z[0]), float(z[1])
+        if not (0 <= inset < 0.45) or abs(h) > hmax + 1e-12:
+            return math.inf, None
+        o = corner + inset * (l1 * e1 + l2 * e2)
+        patch = BicubicPatch.n_type(o, e1, e2, (1 - 2 * inset) * l1, (1 - 2 * inset) * l2, h)
+        pts, nrm = patch.point(S, T), patch.normal(S, T)
+        viol = 0.0
+        d = ps.boundary(pts)
+        inner = (S > 0) & (S < 1) & (T > 0) & (T < 1)
+        viol += float(np.sum(np.clip(margin - d[inner], 0, None) ** 2)) / span ** 2
+        if e is not None:
+            viol += float(np.sum(np.clip(sin_a - nrm @ e, 0, None) ** 2))
+        rows = np.vstack([generalized_normals(pts, nrm, system.ref, system.scale), flat_rows])
+        dist = cone_distance(rows, faces)
+        return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, ps.normal), (patch, pts, nrm, rows, dist, viol)
+
+    cands = [(i, h) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12]
+    if not cands:
+        raise ValueError("contact too thin for a patch joint")
+    vals = sorted(((evaluate(np.array(c))[0], np.array(c)) for c in cands), key=lambda r: r[0])
+    best_v, best_z = vals[0]
+    res = minimize(lambda y: evaluate(y)[0], best_z, method="Nelder-Mead",
+                   options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 200})
+    z = res.x if res.fun <= best_v else best_z
+    v, (patch, pts, nrm, rows, dist, viol) = evaluate(z)
+    params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2)}
+    rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= 1e-10, patch, pts, nrm, rows, evals[0])
+    if viol > 1e-10:
+        rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
+    return rz
