@@ -42,6 +42,7 @@ MAX_TILT_DEG = 60.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
+GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 #: weight of the tie-break towards blunt joints: a sharper joint always has a larger cone(N), so
 #: Eq. 18 alone cannot tell a joint that is just sharp enough from the sharpest one allowed
 SHARPNESS = 1e-3
@@ -181,6 +182,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     def evaluate(kind, z):
         evals[0] += 1
         tilt = z[0]
+        if abs(tilt) > math.radians(max_tilt_deg) + 1e-12:
+            return math.inf, None
         try:
             prof = planar_profile(ps, tilt, kind, z[1:])
         except ValueError:
@@ -201,47 +204,61 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         dist = cone_distance(rows, faces)
         return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, prof.frame.ey), (prof, pts, nrm, rows, dist, viol)
 
-    best = []
     tilt_max = math.radians(max_tilt_deg)
     hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
-    for kind in kinds:
-        n_int = 4 if kind == N_TYPE else 5
-        wmax = (span - (n_int - 2) * min_width) / 2
-        if wmax <= min_width:
+    found = None
+    for kind in kinds:  # the simpler n-type first; a z-type only when it does better
+        rz = _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine)
+        if rz is None:
             continue
-        tilts = np.linspace(-tilt_max, tilt_max, 2 * grid + 1)
-        ws = np.linspace(min_width, wmax, grid)
-        hs = np.linspace(-hmax, hmax, 2 * grid + 1)
-        for t in tilts:
-            for w1 in ws:
-                for w2 in ws:
-                    if kind == N_TYPE:
-                        cands = [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
-                    else:
-                        cands = [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
-                    for z in cands:
-                        val, _ = evaluate(kind, np.array(z))
-                        best.append((val, kind, np.array(z)))
-    if not best:
+        if found is None or rz[0] < found[0]:
+            found = rz
+        if found[3][4] <= GOOD_DISTANCE and found[3][5] <= 1e-10:
+            break
+    if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
-    best.sort(key=lambda b: b[0])
-    results = []
-    for val, kind, z in best[:refine]:
-        scale = np.array([tilt_max] + [span] * (len(z) - 1))
-        res = minimize(lambda y, k=kind: evaluate(k, y * scale)[0], z / scale, method="Nelder-Mead",
-                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 400})
-        zz = res.x * scale
-        v, info = evaluate(kind, zz)
-        if info is None or v > val:
-            zz, (v, info) = z, evaluate(kind, z)
-        results.append((v, kind, zz, info))
-    v, kind, z, (prof, pts, nrm, rows, dist, viol) = min(results, key=lambda r: r[0])
+    v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
     params["tilt_deg"] = math.degrees(float(z[0]))
     rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= 1e-10, prof, pts, nrm, rows, evals[0])
     if viol > 1e-10:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
+
+
+def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
+    """Grid over (tilt, widths, heights), then Nelder–Mead from the ``refine`` best points."""
+    n_int = 4 if kind == N_TYPE else 5
+    wmax = (span - (n_int - 2) * min_width) / 2
+    if wmax <= min_width:
+        return None
+    tilts = np.linspace(-tilt_max, tilt_max, 2 * grid + 1)
+    ws = np.linspace(min_width, wmax, grid)
+    hs = np.linspace(-hmax, hmax, 2 * grid + 1)
+    best = []
+    for t in tilts:
+        for w1 in ws:
+            for w2 in ws:
+                if kind == N_TYPE:
+                    cands = [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
+                else:
+                    cands = [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
+                for z in cands:
+                    val, _ = evaluate(kind, np.array(z))
+                    best.append((val, np.array(z)))
+    best.sort(key=lambda b: b[0])
+    results = []
+    for val, z in best[:refine]:
+        scale = np.array([tilt_max] + [span] * (len(z) - 1))
+        res = minimize(lambda y: evaluate(kind, y * scale)[0], z / scale, method="Nelder-Mead",
+                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 400})
+        zz = res.x * scale
+        v, info = evaluate(kind, zz)
+        if info is None or v > val:
+            zz = z
+            v, info = evaluate(kind, z)
+        results.append((v, kind, zz, info))
+    return min(results, key=lambda r: r[0])
 
 
 def _control(kind, params, a):

@@ -1,0 +1,315 @@
+"""Clearance between two parts that touch on joint surfaces (issue 6, ``export-step --clearance``). Pure OCP.
+
+:func:`apply_clearance` insets part B's side of every surface it shares with part A by ``gap``, so
+that printed or milled parts fit: afterwards every point of B is at least ``gap`` from A, exactly
+``gap`` across the joint, and B lost about ``gap × joint area`` of volume.
+
+How, and why this way. B − offset(A, gap) (``BRepOffsetAPI_MakeOffsetShape`` on the whole of A) and
+offsetting B's joint faces in place (``BRepOffset_MakeOffset.SetOffsetOnFace``) are the textbook
+answers, and both work on the swept n/z-type faces; on the 3D n-type joint (a Bézier patch in a
+planar ring) they fail, crash or — worst — return a valid solid of the wrong volume: the patch
+meets the ring along a kink whose angle falls to zero at the rectangle's corners, which OCC's
+offset algorithm does not handle. So B is cut by simple tools built face by face instead
+(:func:`clearance_tools`), none of which needs the offset of a kinked shell:
+
+* a layer per shared face — a prism of the face along its normal for planar faces (exact), the
+  face thickened by ``gap`` (``BRepOffset_MakeOffset`` with thickening: one smooth face, which it
+  handles) for curved ones. Each face is first extended a little beyond its boundary (planes in
+  their own plane; B-spline faces within their surface's own parameter range, which the joint
+  tools of :mod:`.solids` make larger than the parts), so that the layer crosses B's side faces
+  instead of ending on them;
+* at each kink between two shared faces a tube (cylinder for straight edges, else a pipe) and at
+  their corners a ball, both of radius ``gap·(1 − TUBE_SHRINK)``, which fill the wedge that the
+  two layers leave on the side where B wraps around A. The radius is that little smaller than
+  ``gap`` so that the tube cuts the layers' side walls transversally instead of touching their
+  offset faces tangentially (tangent faces are what OCC's booleans handle worst); it leaves B at
+  least ``gap·(1 − TUBE_SHRINK)`` from the kink, well within the 1 % distance check.
+
+The thickened faces are ``Geom_OffsetSurface``s, on which OCC's volume integration is unreliable
+(it moved by 0.5 % with the requested accuracy on the test joints); ``ShapeCustom.ConvertToBSpline``
+turns them into B-splines (measured deviation < 3e-8 mm), which also keeps the STEP files plain
+B-spline geometry.
+
+:func:`check_clearance` then checks what the brief asks: both shapes valid solids, the minimum
+distance A–B (``BRepExtrema_DistShapeShape``) equal to ``gap`` within 1 %, and B's volume
+decreased by ``gap × joint area`` within :data:`VOLUME_TOL` (the exact band volume differs from it
+by terms of order gap² × curvature and gap² at the joint's ends).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+from OCP.BRepOffset import BRepOffset_MakeOffset, BRepOffset_Skin
+from OCP.BRepOffsetAPI import BRepOffsetAPI_MakePipe
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism, BRepPrimAPI_MakeSphere
+from OCP.BRepTools import BRepTools
+from OCP.GC import GC_MakeCircle
+from OCP.GeomAbs import GeomAbs_Arc, GeomAbs_Line, GeomAbs_Plane
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
+from OCP.Message import Message_ProgressRange
+from OCP.ShapeCustom import ShapeCustom
+from OCP.ShapeFix import ShapeFix_Face
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_WIRE
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopoDS import TopoDS
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+
+from ..occ import boolean
+from . import solids as S
+
+#: the tubes and balls at kinks have radius gap·(1 − TUBE_SHRINK) (see the module docstring)
+TUBE_SHRINK = 1e-3
+#: the minimum distance must be gap within this relative error (the brief: 1 %)
+DISTANCE_TOL = 0.01
+#: the volume B loses must be gap × joint area within this relative error
+VOLUME_TOL = 0.05
+
+
+class ClearanceError(RuntimeError):
+    """The inset could not be built or fails a check; the message says which and by how much."""
+
+
+@dataclass
+class ClearanceCheck:
+    gap: float
+    valid_a: bool
+    valid_b: bool
+    solids_b: int
+    distance: float
+    volume_before: float
+    volume_after: float
+    joint_area: float
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def volume_removed(self) -> float:
+        return self.volume_before - self.volume_after
+
+    @property
+    def expected_removed(self) -> float:
+        return self.gap * self.joint_area
+
+    @property
+    def distance_rel_error(self) -> float:
+        return abs(self.distance - self.gap) / self.gap if self.gap else 0.0
+
+    @property
+    def volume_rel_error(self) -> float:
+        e = self.expected_removed
+        return abs(self.volume_removed - e) / e if e else 0.0
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    def to_dict(self) -> dict:
+        return {"gap": self.gap, "distance": self.distance, "volume_before": self.volume_before,
+                "volume_after": self.volume_after, "volume_removed": self.volume_removed,
+                "joint_area": self.joint_area, "expected_removed": self.expected_removed,
+                "volume_rel_error": self.volume_rel_error, "ok": self.ok, "problems": list(self.problems)}
+
+
+def _diag(shape) -> float:
+    return float(np.linalg.norm(np.ptp(S.bbox_corners(shape), axis=0)))
+
+
+def shared_faces(shape_b, shape_a, tol: float | None = None) -> list:
+    """Faces of B that lie on A's boundary (every interior sample point within ``tol`` of A).
+
+    A face of B that only partly touches A raises :class:`ClearanceError`: insetting it whole would
+    open a gap where the parts do not touch, and leaving it would leave no clearance where they do."""
+    tol = 1e-6 * max(_diag(shape_a), _diag(shape_b)) if tol is None else tol
+    out = []
+    for f in S.sub_shapes(shape_b, TopAbs_FACE):
+        pts = S._face_samples([f], 9)
+        on = [S.distance(S.BRepBuilderAPI_MakeVertex(p).Vertex(), shape_a) < tol for p in pts]
+        if pts and all(on):
+            out.append(f)
+        elif any(on):
+            raise ClearanceError(f"a face of B (area {S.area(f):.4g}) only partly touches A: split it along A's boundary first")
+    return out
+
+
+def _outward_normal_plane(face) -> tuple[gp_Pnt, np.ndarray]:
+    pln = BRepAdaptor_Surface(face, True).Plane()
+    ax = pln.Axis()
+    d = ax.Direction()
+    n = np.array([d.X(), d.Y(), d.Z()])
+    if not pln.Direct():
+        xd, yd = pln.XAxis().Direction(), pln.YAxis().Direction()
+        n = np.cross([xd.X(), xd.Y(), xd.Z()], [yd.X(), yd.Y(), yd.Z()])
+    if face.Orientation() == TopAbs_REVERSED:
+        n = -n
+    return ax.Location(), n / np.linalg.norm(n)
+
+
+def _extended_face(face, margin: float):
+    """The face grown by about ``margin`` beyond its outer boundary, on its own surface; holes kept.
+
+    Planes grow in their UV bounding box; other surfaces within their own parameter bounds (a
+    joint face cut from an extended tool surface grows, a Bézier patch bounded by the face does
+    not: its boundary is a kink, which gets a tube)."""
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    adaptor = BRepAdaptor_Surface(face, False)
+    planar = adaptor.GetType() == GeomAbs_Plane
+    surf = BRep_Tool.Surface_s(face)
+    if planar:
+        du = dv = margin
+        su0, su1, sv0, sv1 = -math.inf, math.inf, -math.inf, math.inf
+    else:
+        su0, su1, sv0, sv1 = surf.Bounds()
+        p, d1u, d1v = gp_Pnt(), gp_Vec(), gp_Vec()
+        surf.D1(0.5 * (u0 + u1), 0.5 * (v0 + v1), p, d1u, d1v)
+        du = margin / max(d1u.Magnitude(), 1e-12)
+        dv = margin / max(d1v.Magnitude(), 1e-12)
+    bounds = (max(u0 - du, su0), min(u1 + du, su1), max(v0 - dv, sv0), min(v1 + dv, sv1))
+    if all(abs(a - b) < 1e-12 for a, b in zip(bounds, (u0, u1, v0, v1))):
+        return face
+    mk = BRepBuilderAPI_MakeFace(surf, *bounds, 1e-7)
+    outer = BRepTools.OuterWire_s(face)
+    it = TopExp_Explorer(face, TopAbs_WIRE)
+    while it.More():
+        w = TopoDS.Wire_s(it.Current())
+        if not w.IsSame(outer):
+            mk.Add(w)
+        it.Next()
+    fix = ShapeFix_Face(mk.Face())
+    fix.FixOrientation()
+    fix.Perform()
+    grown = fix.Face()
+    if face.Orientation() == TopAbs_REVERSED:
+        grown.Reverse()
+    return grown
+
+
+def _layer(face, gap: float, margin: float):
+    """The slab of thickness ``gap`` on B's side of one of B's faces (B's faces point out of B)."""
+    ext = _extended_face(face, margin)
+    if BRepAdaptor_Surface(face, False).GetType() == GeomAbs_Plane:
+        _, n = _outward_normal_plane(face)
+        return BRepPrimAPI_MakePrism(ext, gp_Vec(*(-gap * n))).Shape()
+    mo = BRepOffset_MakeOffset()
+    mo.Initialize(ext, -gap, 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc, True, False)
+    mo.MakeOffsetShape(Message_ProgressRange())
+    if not mo.IsDone():
+        raise ClearanceError(f"cannot thicken a joint face (area {S.area(face):.4g}) by {gap:g} (OCC error {mo.Error()})")
+    return mo.Shape()
+
+
+def _tube(edge, r: float):
+    c = BRepAdaptor_Curve(edge)
+    t0, t1 = c.FirstParameter(), c.LastParameter()
+    p0, p1 = c.Value(t0), c.Value(t1)
+    if c.GetType() == GeomAbs_Line:
+        d = gp_Vec(p0, p1)
+        return BRepPrimAPI_MakeCylinder(gp_Ax2(p0, gp_Dir(d)), r, d.Magnitude()).Shape()
+    tangent = gp_Vec()
+    c.D1(t0, gp_Pnt(), tangent)
+    circle = GC_MakeCircle(gp_Ax2(p0, gp_Dir(tangent)), r).Value()
+    profile = BRepBuilderAPI_MakeFace(BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(circle).Edge()).Wire()).Face()
+    return BRepOffsetAPI_MakePipe(BRepBuilderAPI_MakeWire(edge).Wire(), profile).Shape()
+
+
+def _kinks(faces) -> list:
+    """Edges shared by two of ``faces`` (the joint surface's internal edges)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    comp, bld = TopoDS_Compound(), BRep_Builder()
+    bld.MakeCompound(comp)
+    for f in faces:
+        bld.Add(comp, f)
+    m = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(comp, TopAbs_EDGE, TopAbs_FACE, m)
+    out = []
+    for i in range(1, m.Extent() + 1):
+        e = TopoDS.Edge_s(m.FindKey(i))
+        if BRep_Tool.Degenerated_s(e):
+            continue
+        distinct = []
+        for f in m.FindFromIndex(i):
+            if not any(f.IsSame(g) for g in distinct):
+                distinct.append(f)
+        if len(distinct) >= 2:
+            out.append(e)
+    return out
+
+
+def clearance_tools(shape_b, faces, gap: float) -> list:
+    """The solids that B is cut by (see the module docstring)."""
+    margin = 2.0 * gap + 1e-3 * _diag(shape_b)
+    tools = [_layer(f, gap, margin) for f in faces]
+    r = gap * (1.0 - TUBE_SHRINK)
+    corners = []
+    for e in _kinks(faces):
+        tools.append(_tube(e, r))
+        for v in (TopExp.FirstVertex_s(e), TopExp.LastVertex_s(e)):
+            p = BRep_Tool.Pnt_s(v)
+            if not any(p.Distance(q) < 1e-9 for q in corners):
+                corners.append(p)
+    tools += [BRepPrimAPI_MakeSphere(p, r).Shape() for p in corners]
+    return tools
+
+
+def check_clearance(shape_a, shape_b, new_b, gap: float, joint_area: float) -> ClearanceCheck:
+    solids = S.sub_shapes(new_b, TopAbs_SOLID)
+    try:
+        dist = S.distance(shape_a, new_b)
+    except Exception:  # BRepExtrema found no solution
+        dist = math.nan
+    chk = ClearanceCheck(gap, S.is_valid(shape_a), S.is_valid(new_b), len(solids), dist,
+                         S.volume(shape_b), S.volume(new_b), joint_area)
+    p = chk.problems
+    if not chk.valid_a or not chk.valid_b or len(solids) != 1:
+        p.append(f"not two valid solids (A valid {chk.valid_a}, B valid {chk.valid_b}, B has {len(solids)} solid(s))")
+    if not chk.distance_rel_error <= DISTANCE_TOL:
+        p.append(f"minimum distance {dist:.6g} is not the gap {gap:g} within {DISTANCE_TOL:.0%}")
+    if not chk.volume_rel_error <= VOLUME_TOL:
+        p.append(f"B lost {chk.volume_removed:.6g} mm^3, not gap x joint area = {chk.expected_removed:.6g} "
+                 f"within {VOLUME_TOL:.0%}")
+    return chk
+
+
+@dataclass
+class ClearanceResult:
+    shape_a: object
+    shape_b: object
+    check: ClearanceCheck | None
+    faces: int
+
+
+def inset(shape_a, shape_b, gap: float) -> ClearanceResult:
+    """:func:`apply_clearance` with the check's numbers (``check`` is None at gap 0)."""
+    if gap < 0:
+        raise ClearanceError(f"clearance must not be negative, got {gap:g}")
+    if gap == 0:
+        return ClearanceResult(shape_a, shape_b, None, 0)
+    faces = shared_faces(shape_b, shape_a)
+    if not faces:
+        raise ClearanceError("the parts share no surface: nothing to inset")
+    tools = clearance_tools(shape_b, faces, gap)
+    cut = boolean(BRepAlgoAPI_Cut(), [shape_b], tools)
+    if cut is None:
+        raise ClearanceError("cutting the clearance layer out of B failed")
+    new_b = ShapeCustom.ConvertToBSpline_s(cut, False, False, True, False)
+    solids = S.sub_shapes(new_b, TopAbs_SOLID)
+    if len(solids) == 1:
+        new_b = solids[0]
+    chk = check_clearance(shape_a, shape_b, new_b, gap, S.area(S._as_one(faces)))
+    return ClearanceResult(shape_a, new_b, chk, len(faces))
+
+
+def apply_clearance(shape_a, shape_b, gap: float):
+    """(A, B inset by ``gap`` along every surface it shares with A); raises :class:`ClearanceError`
+    when the result fails a check. Gap 0 returns the two shapes unchanged."""
+    res = inset(shape_a, shape_b, gap)
+    if res.check is not None and not res.check.ok:
+        raise ClearanceError("; ".join(res.check.problems))
+    return res.shape_a, res.shape_b

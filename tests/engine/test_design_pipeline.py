@@ -1,0 +1,101 @@
+"""Cone-joint design end to end (MOCCA §6): kinematic design, realisation, solids, verdicts on the solids."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import nnls
+
+from freecad_cone.design import samples as DS
+from freecad_cone.design.kinematic import KinematicDesign, load_cases
+from freecad_cone.design.pipeline import design_assembly
+from freecad_cone.design.sites import find_sites
+from freecad_cone.design.solids import common_volume, is_valid, volume
+from freecad_cone.motion.equilibrium import StaticSystem
+from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_polygons
+from freecad_cone.motion.structure import from_polygons
+
+ALPHA = 5.0
+
+
+@pytest.fixture(scope="module")
+def leaning_pair():
+    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
+    return shapes, design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA)
+
+
+def test_leaning_stack_is_designed_into_equilibrium(leaning_pair):
+    shapes, r = leaning_pair
+    assert not r.equilibrium_before and r.energy_before > 1e-3
+    assert r.equilibrium_after and r.energy_after <= 1e-12
+    assert r.planar and len(r.joints) == 2
+    assert r.assemblable_after
+    for name in ("c1", "c2"):
+        assert r.disassembly_after[name]["half_angle_deg"] >= ALPHA
+        assert r.disassembly_after[name]["half_angle_deg"] < 90.0  # a real joint, not a flat contact
+    # the realised cone of each joint is what the design reports (exact, from the spline's slopes)
+    for j in r.joints:
+        assert ALPHA <= j.half_angle_deg < 90.0
+        assert not j.split_problems
+
+
+def test_design_solids_are_valid_and_conserve_volume(leaning_pair):
+    shapes, r = leaning_pair
+    before = {n: volume(getattr(s, "wrapped", s)) for n, s in shapes}
+    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
+    assert set(r.parts) == {"c0", "c1", "c2"}
+    assert all(is_valid(s) for s in after.values())
+    total0, total1 = sum(before.values()), sum(volume(s) for s in after.values())
+    assert abs(total1 - total0) <= 1e-6 * total0
+    assert any(abs(volume(after[n]) - before[n]) > 1e-3 * before[n] for n in before)  # material moved
+    for a, b in (("c0", "c1"), ("c1", "c2")):
+        assert common_volume(after[a], after[b]) < 1e-9 * min(before.values())
+
+
+def test_kinematic_energy_agrees_with_an_independent_nnls():
+    """The NLP's energy (force form, λ free) equals an independent NNLS on the cones it returns."""
+    st = from_polygons(leaning_stack_polygons(3, 0.45, 10.0), grounded=["c0"], depth=5.0)
+    system = StaticSystem(st, planar=True)
+    rep = find_sites(st, st.names, planar=True)
+    kd = KinematicDesign(system, None, rep, st.names, ALPHA, min_aperture_deg=170.0, min_rotation_fraction=0.999)
+    kin = kd.solve(load_cases(system, (0, 0, -1), None, None))
+    w = system.gravity_vector()
+    cols = []
+    for c in kin.cones:
+        for row in c.face_rows(system):
+            v = np.zeros(system.nv)
+            for part, sign in ((c.site.part_b, 1.0), (c.site.part_a, -1.0)):
+                if part in system.col:
+                    v[system.col[part]:system.col[part] + 3] += sign * row
+            cols.append(v)
+    _, res = nnls(np.array(cols).T, -w)
+    independent = 0.5 * res ** 2 / (0.5 * w @ w)
+    # nearly flat cones cannot hold the over-hanging stack: a positive energy both ways
+    assert kin.energy > 1e-4
+    assert math.isclose(kin.energy, independent, rel_tol=1e-5)
+    # the same stack with real joints allowed reaches equilibrium
+    kd2 = KinematicDesign(system, None, rep, st.names, ALPHA)
+    assert kd2.solve(load_cases(system, (0, 0, -1), None, None)).equilibrium
+
+
+def test_required_cones_respect_assemblability():
+    st = from_polygons(leaning_stack_polygons(3, 0.45, 10.0), grounded=["c0"], depth=5.0)
+    system = StaticSystem(st, planar=True)
+    rep = find_sites(st, st.names, planar=True)
+    kin = KinematicDesign(system, None, rep, st.names, 20.0).solve(load_cases(system, (0, 0, -1), None, None))
+    assert kin.assemblable
+    s20 = math.sin(math.radians(20.0))
+    for c in kin.cones:
+        e = kin.directions[c.site.part_b]
+        assert min(g @ e for g in c.translational_faces()) >= s20 - 1e-6
+        assert all(ap >= 30.0 - 1e-6 for ap in c.aperture_deg())
+
+
+def test_unknown_joint_type_is_refused():
+    from freecad_cone.errors import ModelError
+
+    shapes = prisms_from_polygons(DS.stack(2), 5.0)
+    with pytest.raises(ModelError, match="joint type"):
+        design_assembly(shapes=shapes, grounded=["base"], joint_type="q")
