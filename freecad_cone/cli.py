@@ -172,6 +172,50 @@ def cmd_stability(args, out) -> int:
     return 0
 
 
+def _alpha(text: str):
+    if text.lower() in ("none", "off", "-"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise ModelError(f"--alpha must be a number of degrees or 'none', got '{text}'") from None
+
+
+def cmd_design(args, out) -> int:
+    from .design.pipeline import design_assembly
+
+    doc, model = _load(args.file, args.assembly, with_brep=True)
+    result = design_assembly(
+        model, alpha_deg=args.alpha, joint_type=args.joint_type, sequence=_names(args.sequence, model, "--sequence"),
+        lateral_deg=args.lateral, support_free=args.support_free, max_iterations=args.iterations)
+    d = result.to_dict()
+    if args.step_dir:
+        from .design.solids import write_step
+        from .motion import shapes as S
+
+        shapes = {}
+        for p in model.parts.values():
+            shape = result.parts.get(p.name)
+            if shape is None:
+                shape = S.transformed(S.shape_from_brep(p.brep), p.placement)
+            shapes[p.label or p.name] = shape
+        d["step_files"] = {k: str(v) for k, v in write_step(shapes, args.step_dir).items()}
+    if args.out:
+        from .fc.cone_joints import write_cone_joints
+        from .fc.document import save_as
+
+        d["document"] = write_cone_joints(doc, doc.getObject(model.name), result)
+        save_as(doc, args.out)
+        d["saved"] = args.out
+    if args.json:
+        out.write(json.dumps(d, indent=1, default=_json_default) + "\n")
+    else:
+        out.write(result.summary() + "\n")
+        if args.out:
+            out.write(f"saved {args.out}\n")
+    return 0
+
+
 def format_rigidity(d: dict) -> str:
     lines = [
         f"rigid: {d['rigid']}   lambda1 (paper's Rayleigh quotient, N/mm): {d['lambda1']:.4g}   "
@@ -243,6 +287,21 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium?")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_stability)
+
+    ds = sub.add_parser("design", help="design cone joints: stable and assemblable (MOCCA §5-6)")
+    ds.add_argument("file", metavar="FILE.FCStd")
+    ds.add_argument("--assembly", metavar="NAME")
+    ds.add_argument("--alpha", type=_alpha, default=5.0, metavar="DEG",
+                    help="removal cone half-angle every part must keep ('none': no assemblability goal)")
+    ds.add_argument("--joint-type", choices=("n", "z", "auto"), default="auto")
+    ds.add_argument("--sequence", metavar="A,B,C", help="assembly order (default: grounded parts, then the parts' order)")
+    ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
+    ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
+    ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
+    ds.add_argument("--out", metavar="OUT.FCStd", help="save the document with the ConeJoints group here")
+    ds.add_argument("--step-dir", metavar="DIR", help="write one STEP file per part here")
+    ds.add_argument("--json", action="store_true")
+    ds.set_defaults(func=cmd_design)
 
     rg = sub.add_parser("rigidity", help="worst-case rigidity, worst load, mechanisms, reinforcement")
     rg.add_argument("file", metavar="FILE.FCStd")
