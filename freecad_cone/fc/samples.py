@@ -119,3 +119,13 @@ def glued_boxes(doc, name: str = "Assembly"):
     build.ground(asm, a)
     build.add_joint(asm, "Fixed", build.ref(asm, a, "Face6"), build.ref(asm, b, "Face5"), name="Glue")
     return asm
+
+
+def leaning_pair(doc, name: str = "Assembly", offset: float = 6.0):
+    """Three 10 × 5 × 10 boxes stacked along z, each shifted by ``offset`` along x, the lowest
+    grounded; no joints (they stand on their contacts, and topple with offset > 10/3)."""
+    asm = build.new_assembly(doc, name)
+    boxes = [build.add_box(asm, f"c{k}", 10.0, 5.0, 10.0,
+                           App.Placement(App.Vector(k * offset, 0, 10.0 * k), App.Rotation())) for k in range(3)]
+    build.ground(asm, boxes[0])
+    return asm

@@ -1,0 +1,49 @@
+"""bin/freecad-cone design on a document: verdicts, realised joints, STEP files that re-import."""
+
+import json
+import os
+import subprocess
+
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BIN = os.path.join(REPO, "bin", "freecad-cone")
+
+
+@pytest.fixture(scope="module")
+def leaning(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("design")
+    env = dict(os.environ, FREECAD_CONE_FIXTURES=str(folder))
+    r = subprocess.run([os.path.join(REPO, "tools", "fcpy"), os.path.join(REPO, "tests", "cli", "make_design_fixture.py")],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return folder / "leaning.FCStd"
+
+
+def test_design_json_and_step(leaning, tmp_path):
+    step = tmp_path / "step"
+    r = subprocess.run([BIN, "design", str(leaning), "--json", "--step-dir", str(step)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["equilibrium_before"] is False and d["equilibrium_after"] is True
+    assert d["assemblable_after"] is True
+    assert len(d["joints"]) == 2
+    for j in d["joints"]:
+        assert j["type"] in ("n", "z") and 5.0 <= j["realized"]["half_angle_deg"] < 90.0
+        assert abs(sum(x * x for x in j["u"]) - 1.0) < 1e-9
+    for key in ("energy_history", "time_s", "disassembly_after"):
+        assert key in d
+    assert sorted(os.listdir(step)) == ["c0.step", "c1.step", "c2.step"]
+    from freecad_cone.design.solids import is_valid, read_step, volume
+
+    shapes = [read_step(step / f) for f in sorted(os.listdir(step))]
+    assert all(is_valid(s) for s in shapes)
+    vols = [volume(s) for s in shapes]
+    assert abs(sum(vols) - 3 * 500.0) <= 1e-6 * 1500.0  # three 10 x 5 x 10 boxes: material only moved
+    assert max(abs(v - 500.0) for v in vols) > 1.0  # ... between the parts, by the joints
+
+
+def test_design_bad_alpha_is_one_line(leaning):
+    r = subprocess.run([BIN, "design", str(leaning), "--alpha", "steep"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--alpha" in r.stderr and len(r.stderr.strip().splitlines()) == 1
