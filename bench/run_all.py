@@ -35,6 +35,7 @@ def main() -> int:
         ("bench_solver.py", [sys.executable], ["--quick"] if args.quick else []),
         ("bench_stability.py", [py], []),
         ("bench_rigidity.py", [py], ["--quick"] if args.quick else []),
+        ("bench_design.py", [py], ["--quick"] if args.quick else []),
     ]
     summary = []
     for script, interp, extra in plan:

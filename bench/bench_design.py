@@ -1,0 +1,56 @@
+"""Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
+
+    python bench/bench_design.py [--quick]      (engine venv; ~3 min, --quick ~30 s)
+
+MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
+on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
+not the paper's 14-part, 28-joint tower; our Stack is 9 blocks + base (the paper's has 10 parts).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from freecad_cone.design import samples as DS  # noqa: E402
+from freecad_cone.design.pipeline import design_assembly  # noqa: E402
+from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_polygons  # noqa: E402
+
+PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04}
+
+
+def cases(quick: bool):
+    yield "leaning pair", leaning_stack_polygons(2, 0.6, 10.0), "c0", 5.0
+    if quick:
+        return
+    for t in (10, 20, 30):
+        yield f"leaning tower {t}", DS.leaning_tower(6, t), "base", 5.0
+    yield "stack", DS.stack(), "base", None
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    print(f"{'case':18s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
+          f"{'mean cone':>9s} {'kin s':>6s} {'real s':>6s} {'solid s':>7s} {'verif s':>7s} {'total s':>7s} "
+          f"{'paper s':>7s} {'target s':>8s}")
+    for name, polys, ground, alpha in cases(args.quick):
+        r = design_assembly(shapes=prisms_from_polygons(polys, 10.0), grounded=[ground], alpha_deg=alpha)
+        cones = [j.half_angle_deg for j in r.joints]
+        t = r.time_s
+        paper = PAPER_MIN.get(name)
+        ps = f"{paper * 60:7.1f} {paper * 12:8.1f}" if paper else f"{'-':>7s} {'-':>8s}"
+        print(f"{name:18s} {len(r.joints):6d} {str(r.equilibrium_before):>9s} {str(r.equilibrium_after):>8s} "
+              f"{str(r.assemblable_after):>8s} {min(cones):8.1f} {statistics.mean(cones):9.1f} {t['kinematic']:6.2f} "
+              f"{t['realization']:6.2f} {t['solids']:7.2f} {t['verification']:7.2f} {t['total']:7.2f} {ps}",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
