@@ -47,7 +47,7 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
 from OCP.BRepOffset import BRepOffset_MakeOffset, BRepOffset_Skin
-from OCP.BRepOffsetAPI import BRepOffsetAPI_MakePipe
+from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape, BRepOffsetAPI_MakePipe
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism, BRepPrimAPI_MakeSphere
 from OCP.BRepTools import BRepTools
 from OCP.GC import GC_MakeCircle
@@ -56,7 +56,7 @@ from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
 from OCP.Message import Message_ProgressRange
 from OCP.ShapeCustom import ShapeCustom
 from OCP.ShapeFix import ShapeFix_Face
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_WIRE
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_WIRE
 from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
@@ -66,6 +66,9 @@ from . import solids as S
 
 #: the tubes and balls at kinks have radius gap·(1 − TUBE_SHRINK) (see the module docstring)
 TUBE_SHRINK = 1e-3
+TUBES = False
+#: curved faces' slabs start this fraction of the gap inside A (see :func:`_layer`)
+OVERSHOOT = 0.5
 #: the minimum distance must be gap within this relative error (the brief: 1 %)
 DISTANCE_TOL = 0.01
 #: the volume B loses must be gap × joint area within this relative error
@@ -150,53 +153,74 @@ def _outward_normal_plane(face) -> tuple[gp_Pnt, np.ndarray]:
     return ax.Location(), n / np.linalg.norm(n)
 
 
-def _extended_face(face, margin: float):
-    """The face grown by about ``margin`` beyond its outer boundary, on its own surface; holes kept.
+def _grown_plane_face(face, margin: float):
+    """A planar face grown by ``margin`` across every edge: outer wire outwards, holes inwards."""
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffset
+    from OCP.GeomAbs import GeomAbs_Intersection
 
-    Planes grow in their UV bounding box; other surfaces within their own parameter bounds (a
-    joint face cut from an extended tool surface grows, a Bézier patch bounded by the face does
-    not: its boundary is a kink, which gets a tube)."""
-    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
-    adaptor = BRepAdaptor_Surface(face, False)
-    planar = adaptor.GetType() == GeomAbs_Plane
-    surf = BRep_Tool.Surface_s(face)
-    if planar:
-        du = dv = margin
-        su0, su1, sv0, sv1 = -math.inf, math.inf, -math.inf, math.inf
-    else:
-        su0, su1, sv0, sv1 = surf.Bounds()
-        p, d1u, d1v = gp_Pnt(), gp_Vec(), gp_Vec()
-        surf.D1(0.5 * (u0 + u1), 0.5 * (v0 + v1), p, d1u, d1v)
-        du = margin / max(d1u.Magnitude(), 1e-12)
-        dv = margin / max(d1v.Magnitude(), 1e-12)
-    bounds = (max(u0 - du, su0), min(u1 + du, su1), max(v0 - dv, sv0), min(v1 + dv, sv1))
-    if all(abs(a - b) < 1e-12 for a, b in zip(bounds, (u0, u1, v0, v1))):
-        return face
-    mk = BRepBuilderAPI_MakeFace(surf, *bounds, 1e-7)
-    outer = BRepTools.OuterWire_s(face)
-    it = TopExp_Explorer(face, TopAbs_WIRE)
+    fwd = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+    mk = BRepOffsetAPI_MakeOffset(fwd, GeomAbs_Intersection)
+    mk.Perform(margin)
+    if not mk.IsDone():
+        raise ClearanceError(f"cannot grow a planar joint face (area {S.area(face):.4g}) by {margin:g}")
+    wires = []
+    it = TopExp_Explorer(mk.Shape(), TopAbs_WIRE)
     while it.More():
-        w = TopoDS.Wire_s(it.Current())
-        if not w.IsSame(outer):
-            mk.Add(w)
+        wires.append(TopoDS.Wire_s(it.Current()))
         it.Next()
-    fix = ShapeFix_Face(mk.Face())
+    pln = BRepAdaptor_Surface(fwd, False).Plane()
+    faces = [BRepBuilderAPI_MakeFace(pln, w, True).Face() for w in wires]
+    outer = max(range(len(faces)), key=lambda i: S.area(faces[i]))
+    mf = BRepBuilderAPI_MakeFace(pln, wires[outer], True)
+    for i, w in enumerate(wires):
+        if i != outer:
+            mf.Add(w)
+    fix = ShapeFix_Face(mf.Face())
     fix.FixOrientation()
     fix.Perform()
     grown = fix.Face()
-    if face.Orientation() == TopAbs_REVERSED:
-        grown.Reverse()
-    return grown
+    return grown.Reversed() if face.Orientation() == TopAbs_REVERSED else grown
+
+
+def _extended_face(face, margin: float):
+    """The face grown by about ``margin`` beyond its boundary, on its own surface.
+
+    Planes grow across every edge, holes included (:func:`_grown_plane_face`); other surfaces
+    within their own parameter bounds (a joint face cut from an extended tool surface grows, a
+    Bézier patch bounded by the face does not: the planar ring around it grows into it)."""
+    if BRepAdaptor_Surface(face, False).GetType() == GeomAbs_Plane:
+        return _grown_plane_face(face, margin)
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    surf = BRep_Tool.Surface_s(face)
+    su0, su1, sv0, sv1 = surf.Bounds()
+    p, d1u, d1v = gp_Pnt(), gp_Vec(), gp_Vec()
+    surf.D1(0.5 * (u0 + u1), 0.5 * (v0 + v1), p, d1u, d1v)
+    du = margin / max(d1u.Magnitude(), 1e-12)
+    dv = margin / max(d1v.Magnitude(), 1e-12)
+    bounds = (max(u0 - du, su0), min(u1 + du, su1), max(v0 - dv, sv0), min(v1 + dv, sv1))
+    if all(abs(a - b) < 1e-12 for a, b in zip(bounds, (u0, u1, v0, v1))):
+        return face
+    grown = BRepBuilderAPI_MakeFace(surf, *bounds, 1e-7).Face()
+    return grown.Reversed() if face.Orientation() == TopAbs_REVERSED else grown
 
 
 def _layer(face, gap: float, margin: float):
-    """The slab of thickness ``gap`` on B's side of one of B's faces (B's faces point out of B)."""
+    """The slab of thickness ``gap`` on B's side of one of B's faces (B's faces point out of B).
+
+    A curved face's slab starts ``OVERSHOOT·gap`` on A's side of the face, inside A: a slab whose
+    base coincides with B's face made the cut fail on the patch joints at gaps below 0.1 mm."""
     ext = _extended_face(face, margin)
     if BRepAdaptor_Surface(face, False).GetType() == GeomAbs_Plane:
         _, n = _outward_normal_plane(face)
         return BRepPrimAPI_MakePrism(ext, gp_Vec(*(-gap * n))).Shape()
+    over = OVERSHOOT * gap
+    mk = BRepOffsetAPI_MakeOffsetShape()
+    mk.PerformByJoin(ext, over, 1e-7)
+    if not mk.IsDone():
+        raise ClearanceError(f"cannot offset a joint face (area {S.area(face):.4g}) by {over:g}")
+    base = S.sub_shapes(mk.Shape(), TopAbs_FACE)[0]
     mo = BRepOffset_MakeOffset()
-    mo.Initialize(ext, -gap, 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc, True, False)
+    mo.Initialize(base, -(gap + over), 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc, True, False)
     mo.MakeOffsetShape(Message_ProgressRange())
     if not mo.IsDone():
         raise ClearanceError(f"cannot thicken a joint face (area {S.area(face):.4g}) by {gap:g} (OCC error {mo.Error()})")
@@ -246,6 +270,8 @@ def clearance_tools(shape_b, faces, gap: float) -> list:
     """The solids that B is cut by (see the module docstring)."""
     margin = 2.0 * gap + 1e-3 * _diag(shape_b)
     tools = [_layer(f, gap, margin) for f in faces]
+    if not TUBES:
+        return tools
     r = gap * (1.0 - TUBE_SHRINK)
     corners = []
     for e in _kinks(faces):

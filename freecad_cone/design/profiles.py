@@ -42,6 +42,11 @@ Z_TYPE = "z"
 PARAM_NAMES = {N_TYPE: ("w1", "h", "w2"), Z_TYPE: ("w1", "h1", "h2", "w2")}
 
 
+def _cross(a, b) -> np.ndarray:
+    """a × b of two 3-vectors (np.cross costs ~10 µs per call; the realiser calls this ~10⁵ times)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, float)
     n = np.linalg.norm(v)
@@ -66,8 +71,8 @@ class PlanarFrame:
         d = p2 - p1
         if abs(ey @ e3) > 1e-9 or abs(d @ e3) > 1e-9 * max(1.0, np.linalg.norm(d)):
             raise ValueError("u and the contact must lie in the plane normal to the prism axis")
-        ez = e3 if np.cross(ey, e3) @ d > 0 else -e3
-        ex = np.cross(ey, ez)
+        ez = e3 if _cross(ey, e3) @ d > 0 else -e3
+        ex = _cross(ey, ez)
         if d @ ex <= 1e-9 * np.linalg.norm(d):
             raise ValueError("the principal direction u is parallel to the contact: no height field")
         return cls(p1, ex, ey, ez)

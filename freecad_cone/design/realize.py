@@ -170,7 +170,7 @@ def _profile_samples(profile: PlanarProfile, n: int):
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 3,
-                   refine: int = 3) -> Realisation:
+                   refine: int = 2) -> Realisation:
     faces = _unit_rows(site_cone.face_rows(system))
     span = float(np.linalg.norm(ps.p2 - ps.p1))
     margin = MARGIN_FRACTION * span if margin is None else margin
@@ -251,7 +251,7 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
     for val, z in best[:refine]:
         scale = np.array([tilt_max] + [span] * (len(z) - 1))
         res = minimize(lambda y: evaluate(kind, y * scale)[0], z / scale, method="Nelder-Mead",
-                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 400})
+                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 250})
         zz = res.x * scale
         v, info = evaluate(kind, zz)
         if info is None or v > val:

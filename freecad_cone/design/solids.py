@@ -290,8 +290,8 @@ def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0) -> SplitResult:
         raise RuntimeError("splitter failed")
     side_a, side_b, notes = [], [], []
     for s in sub_shapes(pieces, TopAbs_SOLID):
-        va, vb = common_volume(s, shape_a), common_volume(s, shape_b)
-        (side_a if va >= vb else side_b).append(s)
+        va = common_volume(s, shape_a)  # the piece lies in A ∪ B, A and B disjoint: its rest is in B
+        (side_a if va >= 0.5 * volume(s) else side_b).append(s)
     if len(side_a) != 1 or len(side_b) != 1:
         notes.append(f"split gave {len(side_a)} piece(s) for A and {len(side_b)} for B (expected 1 each)")
     return SplitResult(_as_one(side_a), _as_one(side_b), union, tool, len(side_a), len(side_b), notes)

@@ -9,11 +9,11 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
-from OCP.BRepClass import BRepClass_FaceClassifier
+from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.BRepTools import BRepTools
+from OCP.ShapeAnalysis import ShapeAnalysis_Surface
 from OCP.GeomAbs import GeomAbs_Line
-from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Trsf, gp_Vec
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_IN, TopAbs_ON, TopAbs_REVERSED
 from OCP.TopExp import TopExp_Explorer
@@ -83,14 +83,27 @@ def planar_contact(fa, fb, tol: float, report_gap: float, min_area: float):
 
 
 class _FaceSampler:
+    """(u, v) sampling of a face: a 2D classifier built once (BRepTopAdaptor_FClass2d, much faster
+    than a BRepClass_FaceClassifier per point) and a cached projector (ShapeAnalysis_Surface)."""
+
     def __init__(self, face):
         self.face = face
         self.adaptor = BRepAdaptor_Surface(face, True)
         self.flip = face.Orientation() == TopAbs_REVERSED
         self.surface = BRep_Tool.Surface_s(face)
+        self._fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
+        self._analysis = None
 
     def inside(self, u, v, tol=1e-9) -> bool:
-        return BRepClass_FaceClassifier(self.face, gp_Pnt2d(u, v), tol).State() in (TopAbs_IN, TopAbs_ON)
+        return self._fclass.Perform(gp_Pnt2d(u, v)) in (TopAbs_IN, TopAbs_ON)
+
+    def project(self, p, tol: float):
+        """(u, v, distance) of the point of the surface nearest to p."""
+        if self._analysis is None:
+            self._analysis = ShapeAnalysis_Surface(self.surface)
+        pnt = gp_Pnt(*p)
+        uv = self._analysis.ValueOfUV(pnt, tol)
+        return uv.X(), uv.Y(), self._analysis.Gap()
 
     def point_normal_jacobian(self, u, v):
         props = BRepLProp_SLProps(self.adaptor, u, v, 1, 1e-9)
@@ -116,10 +129,9 @@ def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: f
         if pnj is None:
             return None
         p, n, jac = pnj
-        proj = GeomAPI_ProjectPointOnSurf(gp_Pnt(*p), s_dst.surface)
-        if proj.NbPoints() == 0 or proj.LowerDistance() > tol:
+        uu, vv, gap = s_dst.project(p, tol)
+        if gap > tol:
             return None
-        uu, vv = proj.LowerDistanceParameters()
         if not s_dst.inside(uu, vv):
             return None
         q = s_dst.point_normal_jacobian(uu, vv)
