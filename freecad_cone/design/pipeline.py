@@ -211,7 +211,9 @@ def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
         ext = np.array([[(S.bounding_box(s)[0] @ axis), (S.bounding_box(s)[1] @ axis)] for _, s in shapes])
         return float(np.ptp(ext[:, 0]) + np.ptp(ext[:, 1]))
 
-    return min(cands, key=spread)
+    best = min(cands, key=spread)
+    size = max(float(np.ptp(np.vstack(S.bounding_box(s)), axis=0).max()) for _, s in shapes)
+    return best if spread(best) <= 1e-6 * size else None  # parts offset along it: a 3D problem
 
 
 def _kinds(joint_type: str):

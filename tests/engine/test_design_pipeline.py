@@ -99,3 +99,27 @@ def test_unknown_joint_type_is_refused():
     shapes = prisms_from_polygons(DS.stack(2), 5.0)
     with pytest.raises(ModelError, match="joint type"):
         design_assembly(shapes=shapes, grounded=["base"], joint_type="q")
+
+
+@pytest.fixture(scope="module")
+def towers():
+    out = {}
+    for tilt in (15.0, 25.0):
+        shapes = prisms_from_polygons(DS.leaning_tower(4, tilt), 10.0)
+        out[tilt] = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=ALPHA)
+    return out
+
+
+def test_leaning_towers_are_designed_into_equilibrium(towers):
+    for tilt, r in towers.items():
+        assert not r.equilibrium_before, tilt
+        assert r.equilibrium_after and r.assemblable_after, (tilt, r.summary())
+        assert all(d["half_angle_deg"] >= ALPHA for d in r.disassembly_after.values())
+
+
+def test_joints_grow_sharper_with_the_lean(towers):
+    """MOCCA Fig. 19: a steeper tower needs sharper joints (smaller realised cones)."""
+    c15 = sorted(j.half_angle_deg for j in towers[15.0].joints)
+    c25 = sorted(j.half_angle_deg for j in towers[25.0].joints)
+    assert c25[0] < c15[0]
+    assert sum(c25) < sum(c15)
