@@ -1,39 +1,42 @@
 """Clearance between two parts that touch on joint surfaces (issue 6, ``export-step --clearance``). Pure OCP.
 
 :func:`apply_clearance` insets part B's side of every surface it shares with part A by ``gap``, so
-that printed or milled parts fit: afterwards every point of B is at least ``gap`` from A, exactly
-``gap`` across the joint, and B lost about ``gap × joint area`` of volume.
+that printed or milled parts fit: afterwards B is ``gap`` from A across the joint and B lost about
+``gap × joint area`` of volume.
 
 How, and why this way. B − offset(A, gap) (``BRepOffsetAPI_MakeOffsetShape`` on the whole of A) and
 offsetting B's joint faces in place (``BRepOffset_MakeOffset.SetOffsetOnFace``) are the textbook
 answers, and both work on the swept n/z-type faces; on the 3D n-type joint (a Bézier patch in a
-planar ring) they fail, crash or — worst — return a valid solid of the wrong volume: the patch
-meets the ring along a kink whose angle falls to zero at the rectangle's corners, which OCC's
-offset algorithm does not handle. So B is cut by simple tools built face by face instead
+planar ring) they fail, crash the process or — worst — return a valid solid of the wrong volume
+(at gaps ≤ 0.05 mm on the 10 × 8 mm test patch): the patch meets the ring along a kink whose angle
+falls to zero at the rectangle's corners. So B is cut by one slab per shared face instead
 (:func:`clearance_tools`), none of which needs the offset of a kinked shell:
 
-* a layer per shared face — a prism of the face along its normal for planar faces (exact), the
-  face thickened by ``gap`` (``BRepOffset_MakeOffset`` with thickening: one smooth face, which it
-  handles) for curved ones. Each face is first extended a little beyond its boundary (planes in
-  their own plane; B-spline faces within their surface's own parameter range, which the joint
-  tools of :mod:`.solids` make larger than the parts), so that the layer crosses B's side faces
-  instead of ending on them;
-* at each kink between two shared faces a tube (cylinder for straight edges, else a pipe) and at
-  their corners a ball, both of radius ``gap·(1 − TUBE_SHRINK)``, which fill the wedge that the
-  two layers leave on the side where B wraps around A. The radius is that little smaller than
-  ``gap`` so that the tube cuts the layers' side walls transversally instead of touching their
-  offset faces tangentially (tangent faces are what OCC's booleans handle worst); it leaves B at
-  least ``gap·(1 − TUBE_SHRINK)`` from the kink, well within the 1 % distance check.
+* planar faces: a prism of the face along its normal (exact). The face is first grown by a
+  margin across every edge (:func:`_grown_plane_face`): outwards, so that the slab crosses B's side
+  faces instead of ending on them, and into its holes, where it fills the wedge that two slabs
+  leave where B wraps around A at a kink;
+* curved faces: the face thickened by ``gap`` (``BRepOffset_MakeOffset`` with thickening — one
+  smooth face, which it handles), extended within its surface's own parameter range (the joint
+  tools of :mod:`.solids` are larger than the parts; a patch is not, the ring grows into it).
+  The slab starts ``OVERSHOOT·gap`` inside A, so that no tool face coincides with B's face.
+
+Next to a patch the slabs' tops would touch tangentially at the patch corners (the patch is tangent
+to the ring there), which OCC's booleans do not survive: the planar slab is made
+``PLANE_SHIFT`` (0.2 %) thinner when the patch rises into B and that much thicker when it dips out
+of B, so the two tops never meet.
 
 The thickened faces are ``Geom_OffsetSurface``s, on which OCC's volume integration is unreliable
 (it moved by 0.5 % with the requested accuracy on the test joints); ``ShapeCustom.ConvertToBSpline``
 turns them into B-splines (measured deviation < 3e-8 mm), which also keeps the STEP files plain
 B-spline geometry.
 
-:func:`check_clearance` then checks what the brief asks: both shapes valid solids, the minimum
-distance A–B (``BRepExtrema_DistShapeShape``) equal to ``gap`` within 1 %, and B's volume
-decreased by ``gap × joint area`` within :data:`VOLUME_TOL` (the exact band volume differs from it
-by terms of order gap² × curvature and gap² at the joint's ends).
+:func:`check_clearance` checks what issue 6 asks: both shapes valid solids, no overlap, the
+minimum distance between their boundaries (``BRepExtrema_DistShapeShape`` on the shells: on solids
+it reports 0 when its classifier puts a vertex of B inside A, as it did at gap 0.01 on the patch)
+equal to ``gap`` within 1 %, and B's volume decreased by ``gap × joint area``: within 1 % plus
+``gap × (edge length of the joint faces) / joint area``, since the band between a surface and its
+offset differs from gap × area by terms of order gap² at the joint's edges and kinks.
 """
 
 from __future__ import annotations
@@ -43,36 +46,46 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from OCP.BRep import BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.BRepGProp import BRepGProp
+from OCP.BRepLib import BRepLib
 from OCP.BRepOffset import BRepOffset_MakeOffset, BRepOffset_Skin
-from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape, BRepOffsetAPI_MakePipe
-from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism, BRepPrimAPI_MakeSphere
+from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffset, BRepOffsetAPI_MakeOffsetShape
+from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
 from OCP.BRepTools import BRepTools
-from OCP.GC import GC_MakeCircle
-from OCP.GeomAbs import GeomAbs_Arc, GeomAbs_Line, GeomAbs_Plane
-from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
+from OCP.GeomAbs import GeomAbs_Arc, GeomAbs_Intersection, GeomAbs_Plane
+from OCP.gp import gp_Pnt, gp_Vec
+from OCP.GProp import GProp_GProps
 from OCP.Message import Message_ProgressRange
 from OCP.ShapeCustom import ShapeCustom
 from OCP.ShapeFix import ShapeFix_Face
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_WIRE
-from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopAbs import (
+    TopAbs_EDGE,
+    TopAbs_FACE,
+    TopAbs_FORWARD,
+    TopAbs_REVERSED,
+    TopAbs_SHELL,
+    TopAbs_SOLID,
+    TopAbs_WIRE,
+)
+from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
-from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
 from ..occ import boolean
 from . import solids as S
 
-#: the tubes and balls at kinks have radius gap·(1 − TUBE_SHRINK) (see the module docstring)
-TUBE_SHRINK = 1e-3
-TUBES = False
+#: a planar face's slab is this fraction thinner (thicker) than the gap next to a curved face that
+#: rises into B (dips out of B), see :func:`clearance_tools`
+PLANE_SHIFT = 2e-3
 #: curved faces' slabs start this fraction of the gap inside A (see :func:`_layer`)
 OVERSHOOT = 0.5
 #: the minimum distance must be gap within this relative error (the brief: 1 %)
 DISTANCE_TOL = 0.01
-#: the volume B loses must be gap × joint area within this relative error
-VOLUME_TOL = 0.05
+#: the volume B loses must be gap × joint area within this relative error, plus gap × edge length / area
+VOLUME_TOL = 0.01
 
 
 class ClearanceError(RuntimeError):
@@ -85,10 +98,12 @@ class ClearanceCheck:
     valid_a: bool
     valid_b: bool
     solids_b: int
-    distance: float
+    distance: float  # between the two boundaries
+    overlap_volume: float
     volume_before: float
     volume_after: float
     joint_area: float
+    edge_length: float  # of the joint faces' edges, each once
     problems: list[str] = field(default_factory=list)
 
     @property
@@ -109,14 +124,19 @@ class ClearanceCheck:
         return abs(self.volume_removed - e) / e if e else 0.0
 
     @property
+    def volume_tol(self) -> float:
+        return VOLUME_TOL + self.gap * self.edge_length / self.joint_area if self.joint_area else VOLUME_TOL
+
+    @property
     def ok(self) -> bool:
         return not self.problems
 
     def to_dict(self) -> dict:
-        return {"gap": self.gap, "distance": self.distance, "volume_before": self.volume_before,
-                "volume_after": self.volume_after, "volume_removed": self.volume_removed,
-                "joint_area": self.joint_area, "expected_removed": self.expected_removed,
-                "volume_rel_error": self.volume_rel_error, "ok": self.ok, "problems": list(self.problems)}
+        return {"gap": self.gap, "distance": self.distance, "overlap_volume": self.overlap_volume,
+                "volume_before": self.volume_before, "volume_after": self.volume_after,
+                "volume_removed": self.volume_removed, "joint_area": self.joint_area,
+                "expected_removed": self.expected_removed, "volume_rel_error": self.volume_rel_error,
+                "volume_tol": self.volume_tol, "ok": self.ok, "problems": list(self.problems)}
 
 
 def _diag(shape) -> float:
@@ -132,11 +152,12 @@ def shared_faces(shape_b, shape_a, tol: float | None = None) -> list:
     out = []
     for f in S.sub_shapes(shape_b, TopAbs_FACE):
         pts = S._face_samples([f], 9)
-        on = [S.distance(S.BRepBuilderAPI_MakeVertex(p).Vertex(), shape_a) < tol for p in pts]
+        on = [S.distance(BRepBuilderAPI_MakeVertex(p).Vertex(), shape_a) < tol for p in pts]
         if pts and all(on):
             out.append(f)
         elif any(on):
-            raise ClearanceError(f"a face of B (area {S.area(f):.4g}) only partly touches A: split it along A's boundary first")
+            raise ClearanceError(f"a face of B (area {S.area(f):.4g}) only partly touches A: "
+                                 "split it along A's boundary first")
     return out
 
 
@@ -155,9 +176,6 @@ def _outward_normal_plane(face) -> tuple[gp_Pnt, np.ndarray]:
 
 def _grown_plane_face(face, margin: float):
     """A planar face grown by ``margin`` across every edge: outer wire outwards, holes inwards."""
-    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffset
-    from OCP.GeomAbs import GeomAbs_Intersection
-
     fwd = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
     mk = BRepOffsetAPI_MakeOffset(fwd, GeomAbs_Intersection)
     mk.Perform(margin)
@@ -223,83 +241,90 @@ def _layer(face, gap: float, margin: float):
     mo.Initialize(base, -(gap + over), 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc, True, False)
     mo.MakeOffsetShape(Message_ProgressRange())
     if not mo.IsDone():
-        raise ClearanceError(f"cannot thicken a joint face (area {S.area(face):.4g}) by {gap:g} (OCC error {mo.Error()})")
+        raise ClearanceError(f"cannot thicken a joint face (area {S.area(face):.4g}) by {gap:g} "
+                             f"(OCC error {mo.Error()})")
     return mo.Shape()
 
 
-def _tube(edge, r: float):
-    c = BRepAdaptor_Curve(edge)
-    t0, t1 = c.FirstParameter(), c.LastParameter()
-    p0, p1 = c.Value(t0), c.Value(t1)
-    if c.GetType() == GeomAbs_Line:
-        d = gp_Vec(p0, p1)
-        return BRepPrimAPI_MakeCylinder(gp_Ax2(p0, gp_Dir(d)), r, d.Magnitude()).Shape()
-    tangent = gp_Vec()
-    c.D1(t0, gp_Pnt(), tangent)
-    circle = GC_MakeCircle(gp_Ax2(p0, gp_Dir(tangent)), r).Value()
-    profile = BRepBuilderAPI_MakeFace(BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(circle).Edge()).Wire()).Face()
-    return BRepOffsetAPI_MakePipe(BRepBuilderAPI_MakeWire(edge).Wire(), profile).Shape()
-
-
-def _kinks(faces) -> list:
-    """Edges shared by two of ``faces`` (the joint surface's internal edges)."""
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Compound
-
-    comp, bld = TopoDS_Compound(), BRep_Builder()
-    bld.MakeCompound(comp)
-    for f in faces:
-        bld.Add(comp, f)
-    m = TopTools_IndexedDataMapOfShapeListOfShape()
-    TopExp.MapShapesAndAncestors_s(comp, TopAbs_EDGE, TopAbs_FACE, m)
-    out = []
-    for i in range(1, m.Extent() + 1):
-        e = TopoDS.Edge_s(m.FindKey(i))
-        if BRep_Tool.Degenerated_s(e):
-            continue
-        distinct = []
-        for f in m.FindFromIndex(i):
-            if not any(f.IsSame(g) for g in distinct):
-                distinct.append(f)
-        if len(distinct) >= 2:
-            out.append(e)
+def _edges(shape) -> list:
+    out, it = [], TopExp_Explorer(shape, TopAbs_EDGE)
+    while it.More():
+        out.append(TopoDS.Edge_s(it.Current()))
+        it.Next()
     return out
+
+
+def _neighbour_side(face, faces) -> int:
+    """+1 when the curved faces that share an edge with planar ``face`` rise from its plane into B
+    (B has a dent there), −1 when they dip out of B, 0 without curved neighbours."""
+    pnt, n_out = _outward_normal_plane(face)
+    p0 = np.array([pnt.X(), pnt.Y(), pnt.Z()])
+    edges = _edges(face)
+    side = 0
+    for f in faces:
+        if f.IsSame(face) or BRepAdaptor_Surface(f, False).GetType() == GeomAbs_Plane:
+            continue
+        if not any(e.IsSame(g) for e in edges for g in _edges(f)):
+            continue
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(f)
+        q = BRep_Tool.Surface_s(f).Value(0.5 * (u0 + u1), 0.5 * (v0 + v1))
+        h = float((np.array([q.X(), q.Y(), q.Z()]) - p0) @ -n_out)
+        side = 1 if h > 0 else (-1 if side == 0 else side)
+    return side
 
 
 def clearance_tools(shape_b, faces, gap: float) -> list:
     """The solids that B is cut by (see the module docstring)."""
     margin = 2.0 * gap + 1e-3 * _diag(shape_b)
-    tools = [_layer(f, gap, margin) for f in faces]
-    if not TUBES:
-        return tools
-    r = gap * (1.0 - TUBE_SHRINK)
-    corners = []
-    for e in _kinks(faces):
-        tools.append(_tube(e, r))
-        for v in (TopExp.FirstVertex_s(e), TopExp.LastVertex_s(e)):
-            p = BRep_Tool.Pnt_s(v)
-            if not any(p.Distance(q) < 1e-9 for q in corners):
-                corners.append(p)
-    tools += [BRepPrimAPI_MakeSphere(p, r).Shape() for p in corners]
+    tools = []
+    for f in faces:
+        if BRepAdaptor_Surface(f, False).GetType() == GeomAbs_Plane:
+            tools.append(_layer(f, gap * (1.0 - PLANE_SHIFT * _neighbour_side(f, faces)), margin))
+        else:
+            tools.append(_layer(f, gap, margin))
     return tools
 
 
-def check_clearance(shape_a, shape_b, new_b, gap: float, joint_area: float) -> ClearanceCheck:
+def _length(edges) -> float:
+    total = 0.0
+    for e in edges:
+        props = GProp_GProps()
+        BRepGProp.LinearProperties_s(e, props)
+        total += props.Mass()
+    return total
+
+
+def _unique(shapes) -> list:
+    out = []
+    for x in shapes:
+        if not any(x.IsSame(y) for y in out):
+            out.append(x)
+    return out
+
+
+def boundary_distance(a, b) -> float:
+    """Minimum distance between the shells of two solids (NaN when BRepExtrema finds none)."""
+    d = BRepExtrema_DistShapeShape(S._as_one(S.sub_shapes(a, TopAbs_SHELL)), S._as_one(S.sub_shapes(b, TopAbs_SHELL)))
+    d.Perform()
+    return d.Value() if d.IsDone() and d.NbSolution() else math.nan
+
+
+def check_clearance(shape_a, shape_b, new_b, gap: float, faces) -> ClearanceCheck:
+    """The checks of the module docstring on B inset to ``new_b``; ``faces``: B's shared faces."""
     solids = S.sub_shapes(new_b, TopAbs_SOLID)
-    try:
-        dist = S.distance(shape_a, new_b)
-    except Exception:  # BRepExtrema found no solution
-        dist = math.nan
-    chk = ClearanceCheck(gap, S.is_valid(shape_a), S.is_valid(new_b), len(solids), dist,
-                         S.volume(shape_b), S.volume(new_b), joint_area)
+    chk = ClearanceCheck(gap, S.is_valid(shape_a), S.is_valid(new_b), len(solids), boundary_distance(shape_a, new_b),
+                         S.common_volume(shape_a, new_b), S.volume(shape_b), S.volume(new_b),
+                         S.area(S._as_one(faces)), _length(_unique([e for f in faces for e in _edges(f)])))
     p = chk.problems
     if not chk.valid_a or not chk.valid_b or len(solids) != 1:
         p.append(f"not two valid solids (A valid {chk.valid_a}, B valid {chk.valid_b}, B has {len(solids)} solid(s))")
+    if not chk.overlap_volume < 1e-9 * chk.volume_after:
+        p.append(f"the parts overlap: common volume {chk.overlap_volume:.3g} mm^3")
     if not chk.distance_rel_error <= DISTANCE_TOL:
-        p.append(f"minimum distance {dist:.6g} is not the gap {gap:g} within {DISTANCE_TOL:.0%}")
-    if not chk.volume_rel_error <= VOLUME_TOL:
+        p.append(f"minimum distance {chk.distance:.6g} is not the gap {gap:g} within {DISTANCE_TOL:.0%}")
+    if not chk.volume_rel_error <= chk.volume_tol:
         p.append(f"B lost {chk.volume_removed:.6g} mm^3, not gap x joint area = {chk.expected_removed:.6g} "
-                 f"within {VOLUME_TOL:.0%}")
+                 f"within {chk.volume_tol:.1%}")
     return chk
 
 
@@ -325,10 +350,13 @@ def inset(shape_a, shape_b, gap: float) -> ClearanceResult:
     if cut is None:
         raise ClearanceError("cutting the clearance layer out of B failed")
     new_b = ShapeCustom.ConvertToBSpline_s(cut, False, False, True, False)
+    # the approximated surfaces' edges need their pcurves and tolerances brought back in line
+    # (BRepCheck rejected the patch joint at gap 0.2 without this)
+    BRepLib.SameParameter_s(new_b, 1e-5, True)
     solids = S.sub_shapes(new_b, TopAbs_SOLID)
     if len(solids) == 1:
         new_b = solids[0]
-    chk = check_clearance(shape_a, shape_b, new_b, gap, S.area(S._as_one(faces)))
+    chk = check_clearance(shape_a, shape_b, new_b, gap, faces)
     return ClearanceResult(shape_a, new_b, chk, len(faces))
 
 

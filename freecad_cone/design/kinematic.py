@@ -111,6 +111,8 @@ class KinematicResult:
     phase2: bool
     status: str
     notes: list[str] = field(default_factory=list)
+    #: per site, the wrench each load case needs the joint to carry (Σ_k λ_k f_k, system coordinates)
+    wrenches: dict[int, list[np.ndarray]] = field(default_factory=dict)
 
 
 def _moment_matrix(system: StaticSystem, point) -> np.ndarray:
@@ -269,6 +271,7 @@ class KinematicDesign:
             ubg.extend([hi] * n)
 
         params: dict[int, dict] = {}
+        wrench_expr: dict[int, list] = {}
         prev = {c.site.index: c for c in initial.cones} if initial else {}
         aperture_sum = 0
         for s in self.sites:
@@ -356,6 +359,7 @@ class KinematicDesign:
                     continue
                 lam = var(f"l{ci}_{s.index}", len(site_rows[s.index]), 0.0, ca.inf, 0.1)
                 f = sum(lam[k] * r for k, r in enumerate(site_rows[s.index]))
+                wrench_expr.setdefault(s.index, []).append(f)
                 res = res + self._place(f, s.part_a, s.part_b)
             if self.kept is not None and self.kept.nrows:
                 rows = np.arange(self.kept.nrows)
@@ -405,7 +409,8 @@ class KinematicDesign:
         feasible = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
         assemblable = self.alpha is None or (feasible and self._assemblable(cones, directions))
         eq = (e_val <= ENERGY_TOL * len(cases)) if phase == 1 else feasible
-        return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status)
+        wrenches = {i: [np.array(ca.Function("w", [X], [f])(xv)).ravel() for f in fs] for i, fs in wrench_expr.items()}
+        return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status, wrenches=wrenches)
 
     # ------------------------------------------------------------------------------------------
     @staticmethod

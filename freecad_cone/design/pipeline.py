@@ -158,26 +158,27 @@ def _with_mass(structure: Structure, shapes: dict[str, object]) -> Structure:
     return replace(structure, bodies=bodies)
 
 
-def _planar_site(site: JointSite, union, axis, spacing) -> PlanarSite:
+def _depths(site: JointSite, shape_a, shape_b) -> tuple[float, float]:
+    """How far A reaches below the contact and B above it (bounding boxes: an upper bound for the
+    joint's height; the distance-to-boundary constraint keeps the joint inside the material)."""
+    from .solids import bbox_corners
+
+    da = float(np.max(-(bbox_corners(shape_a) - site.centre) @ site.normal))
+    db = float(np.max((bbox_corners(shape_b) - site.centre) @ site.normal))
+    return max(0.0, da), max(0.0, db)
+
+
+def _planar_site(site: JointSite, union, axis, spacing, shape_a, shape_b) -> PlanarSite:
     pts = section_boundary(union, site.centre, axis, spacing)
-    rel = pts - site.centre
-    along = rel @ site.tangents[0]
-    lo, hi = site.extents[0]
-    inside = (along > lo) & (along < hi)
-    depth = rel[inside] @ site.normal if np.any(inside) else np.array([0.0])
+    da, db = _depths(site, shape_a, shape_b)
     return PlanarSite(site.corners[0], site.corners[1], site.normal, site.tangents[0], np.asarray(axis, float),
-                      BoundaryDistance(pts), float(max(0.0, -depth.min())), float(max(0.0, depth.max())))
+                      BoundaryDistance(pts), da, db)
 
 
-def _patch_site(site: JointSite, union, spacing) -> PatchSite:
-    pts = surface_boundary(union, spacing)
-    rel = pts - site.centre
-    depth = rel @ site.normal
-    tang = np.linalg.norm(rel - np.outer(depth, site.normal), axis=1)
-    near = tang < 0.5 * site.span
-    d = depth[near] if np.any(near) else np.array([0.0])
-    return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts),
-                     float(max(0.0, -d.min())), float(max(0.0, d.max())))
+def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
+    da, db = _depths(site, shape_a, shape_b)
+    return PatchSite(np.asarray(site.contact.points, float), site.normal,
+                     BoundaryDistance(surface_boundary(union, spacing)), da, db)
 
 
 def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
@@ -307,11 +308,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             union = fuse(current[a], current[b])
             direction = kin.directions.get(b)
             if planar:
-                ps = _planar_site(site, union, axis, spacing)
-                rz = realise_planar(cone, ps, system, direction, alpha_deg, kinds=kinds, n_samples=samples_2d)
+                ps = _planar_site(site, union, axis, spacing, current[a], current[b])
+                rz = realise_planar(cone, ps, system, direction, alpha_deg, kinds=kinds, n_samples=samples_2d,
+                                    wrenches=kin.wrenches.get(site.index))
             else:
-                ps = _patch_site(site, union, 2 * spacing)
-                rz = realise_patch(cone, ps, system, direction, alpha_deg, n_samples=samples_3d)
+                ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
+                rz = realise_patch(cone, ps, system, direction, alpha_deg, n_samples=samples_3d,
+                                   wrenches=kin.wrenches.get(site.index))
             rz.site_index = site.index
             times["realization"] += time.perf_counter() - t0
             t0 = time.perf_counter()

@@ -38,11 +38,13 @@ from ..motion.equilibrium import StaticSystem
 from .kinematic import SiteCone
 from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, PlanarProfile, inscribed_rectangle
 
-MAX_TILT_DEG = 60.0
+MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
-GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
+GOOD_DISTANCE = 1e-6
+FACE_WEIGHT = 1e-2
+WRENCH_MARGIN = 0.03  # Σ dist below which V ⊆ V̄ counts as met
 #: weight of the tie-break towards blunt joints: a sharper joint always has a larger cone(N), so
 #: Eq. 18 alone cannot tell a joint that is just sharp enough from the sharpest one allowed
 SHARPNESS = 1e-3
@@ -167,11 +169,37 @@ def _profile_samples(profile: PlanarProfile, n: int):
     return xs, profile.point(xs), profile.normal(xs)
 
 
+def targets(site_cone: SiteCone, system: StaticSystem, wrenches=None) -> tuple[np.ndarray, np.ndarray]:
+    """Unit face normals of V̄ and unit wrenches the joint must carry (see :func:`objective`)."""
+    faces = _unit_rows(site_cone.face_rows(system))
+    ws = [w for w in (wrenches or []) if np.linalg.norm(w) > 1e-9]
+    if not ws:
+        return faces, np.zeros((0, faces.shape[1]))
+    ws = _unit_rows(np.array(ws))
+    # a small cone of directions around each wrench: the joint must carry it with a margin, or the
+    # denser sampling of the verification (and the parts' new centroids) tip it over
+    dim = ws.shape[1]
+    around = [w + s * WRENCH_MARGIN * e for w in ws for e in np.eye(dim) for s in (-1.0, 1.0)]
+    return faces, _unit_rows(np.vstack([ws, np.array(around)]))
+
+
+def objective(rows, faces, wrenches) -> float:
+    """Eq. 18 on V̄'s faces, plus the same distance for the wrenches the kinematic design routes
+    through the joint; when there are wrenches, the faces only break ties (weight :data:`FACE_WEIGHT`).
+
+    Beyond the paper: equilibrium needs V ⊆ V̄ only in the directions the loads use. A joint family
+    may be unable to contain a face of V̄ (a box in motion space) yet carry the actual wrench —
+    e.g. a hook's pull comes with a lift, while V̄'s rotational face asks for a pure pull. With the
+    wrenches in cone(N), the kinematic design's forces balance the loads on the realised joints."""
+    d = cone_distance(rows, faces)
+    return FACE_WEIGHT * d + cone_distance(rows, wrenches) if len(wrenches) else d
+
+
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 3,
-                   refine: int = 2) -> Realisation:
-    faces = _unit_rows(site_cone.face_rows(system))
+                   refine: int = 2, wrenches=None) -> Realisation:
+    faces, wr = targets(site_cone, system, wrenches)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
     margin = MARGIN_FRACTION * span if margin is None else margin
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
@@ -201,7 +229,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         if e is not None:
             viol += float(np.sum(np.clip(sin_a - nrm @ e, 0, None) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
-        dist = cone_distance(rows, faces)
+        dist = objective(rows, faces, wr)
         return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, prof.frame.ey), (prof, pts, nrm, rows, dist, viol)
 
     tilt_max = math.radians(max_tilt_deg)
@@ -246,6 +274,8 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
                 for z in cands:
                     val, _ = evaluate(kind, np.array(z))
                     best.append((val, np.array(z)))
+    if not best:
+        return None
     best.sort(key=lambda b: b[0])
     results = []
     for val, z in best[:refine]:
@@ -281,8 +311,9 @@ class PatchSite:
 
 
 def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, direction, alpha_deg: float | None,
-                  n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9) -> Realisation:
-    faces = _unit_rows(site_cone.face_rows(system))
+                  n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9,
+                  wrenches=None) -> Realisation:
+    faces, wr = targets(site_cone, system, wrenches)
     corner, e1, e2, l1, l2 = inscribed_rectangle(ps.polygon, ps.normal)
     span = min(l1, l2)
     margin = MARGIN_FRACTION * span if margin is None else margin
@@ -311,7 +342,7 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         if e is not None:
             viol += float(np.sum(np.clip(sin_a - nrm @ e, 0, None) ** 2))
         rows = np.vstack([generalized_normals(pts, nrm, system.ref, system.scale), flat_rows])
-        dist = cone_distance(rows, faces)
+        dist = objective(rows, faces, wr)
         return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
     cands = [(i, h) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12]

@@ -30,8 +30,8 @@ def stack(n: int = 9, overhang: float = 0.35, width: float = 30.0, height: float
     return polys
 
 
-def scarecrow(post_w: float = 20.0, post_h: float = 80.0, arm_w: float = 30.0, arm_h: float = 15.0) -> dict[str, list]:
-    y0 = post_h - 2 * arm_h
+def scarecrow(post_w: float = 20.0, post_h: float = 80.0, arm_w: float = 20.0, arm_h: float = 24.0) -> dict[str, list]:
+    y0 = post_h - 1.5 * arm_h
     return {
         "base": rectangle(-40.0, -10.0, 80.0 + post_w, 10.0),
         "post": rectangle(0.0, 0.0, post_w, post_h),

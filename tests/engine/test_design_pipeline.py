@@ -123,3 +123,21 @@ def test_joints_grow_sharper_with_the_lean(towers):
     c25 = sorted(j.half_angle_deg for j in towers[25.0].joints)
     assert c25[0] < c15[0]
     assert sum(c25) < sum(c15)
+
+
+def test_scarecrow_arms_get_hooks():
+    """MOCCA Fig. 15-like: arms hung on the post's sides by vertical contacts fall with planar
+    contacts; designed, they hang on tilted (hook) joints and still come off within α."""
+    shapes = prisms_from_polygons(DS.scarecrow(), 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0)
+    assert not r.equilibrium_before and r.energy_before > 0.1
+    assert r.equilibrium_after, r.summary()
+    assert r.assemblable_after
+    arms = [j for j in r.joints if j.site.part_b.startswith("arm")]
+    assert len(arms) == 2
+    for j in arms:
+        assert abs(j.realisation.params["tilt_deg"]) > 20.0  # u tilted upwards: a hook
+        assert 10.0 <= r.disassembly_after[j.site.part_b]["half_angle_deg"] < 45.0
+        # the arm comes off upwards and away from the post
+        axis = np.array(r.disassembly_after[j.site.part_b]["axis"])
+        assert axis[2] > 0.2 and axis @ j.site.normal > 0.2
