@@ -141,3 +141,21 @@ def test_scarecrow_arms_get_hooks():
         # the arm comes off upwards and away from the post
         axis = np.array(r.disassembly_after[j.site.part_b]["axis"])
         assert axis[2] > 0.2 and axis @ j.site.normal > 0.2
+
+
+def test_3d_block_on_a_slope_gets_a_patch_joint():
+    """3D: a block on a frictionless 10° slope slides off; an n-type bicubic patch joint holds it."""
+    from freecad_cone.motion.samples import box, rotated
+
+    slab = rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)
+    blk = rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10)
+    r = design_assembly(shapes=[("slab", slab), ("block", blk)], grounded=["slab"], alpha_deg=ALPHA)
+    assert not r.planar
+    assert not r.equilibrium_before and r.energy_before > 1e-3
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    (j,) = r.joints
+    assert j.realisation.kind == "patch-n" and abs(j.realisation.params["h"]) > 0.1
+    assert ALPHA <= r.disassembly_after["block"]["half_angle_deg"] < 89.0
+    v0 = volume(slab.wrapped) + volume(blk.wrapped)
+    v1 = sum(volume(s) for s in r.parts.values())
+    assert abs(v1 - v0) <= 1e-6 * v0 and all(is_valid(s) for s in r.parts.values())
