@@ -29,13 +29,13 @@ import numpy as np
 from ..errors import ModelError
 from ..model import Assembly
 from ..motion import shapes as S
-from ..motion.analysis import assemblability
+from ..motion.analysis import assemblability, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_assembly, from_shapes, parse_density
 from .boundary import section_boundary, surface_boundary
 from .joint_cone import planar_exact_cone
-from .kinematic import ROBUST_TILT_DEG, KinematicDesign, KinematicResult, SiteCone, load_cases
+from .kinematic import ROBUST_TILT_DEG, KinematicDesign, KinematicResult, SiteCone, load_cases, tilted_gravities
 from .profiles import N_TYPE, Z_TYPE
 from .realize import (
     BoundaryDistance,
@@ -91,6 +91,8 @@ class DesignResult:
     iterations: int
     time_s: dict[str, float]
     notes: list[str] = field(default_factory=list)
+    goals_before: dict = field(default_factory=dict)  # "lateral" / "support_free" verdicts when asked
+    goals_after: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {
@@ -101,6 +103,7 @@ class DesignResult:
             "joints": [j.to_dict() for j in self.joints], "parts": sorted(self.parts),
             "disassembly_after": self.disassembly_after, "sequence": self.sequence, "planar": self.planar,
             "alpha_deg": self.alpha_deg, "kept_contacts": self.kept, "time_s": self.time_s, "notes": self.notes,
+            "goals_before": self.goals_before, "goals_after": self.goals_after,
             "removal_directions": ({k: [float(x) for x in v] for k, v in self.kinematic.directions.items()}
                                    if self.kinematic else {}),
         }
@@ -114,6 +117,9 @@ class DesignResult:
         for j in self.joints:
             lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, cone {j.half_angle_deg:.1f} deg"
                          + ("" if j.realisation.feasible else " (constraints not met)"))
+        for key, val in self.goals_after.items():
+            if key != "unsupported_stages":
+                lines.append(f"{key.replace('_', '-')}: before {self.goals_before.get(key)}, after {val}")
         lines += [f"  kept {k['parts'][0]} - {k['parts'][1]}: {k['reason']}" for k in self.kept]
         lines += [f"note: {n}" for n in self.notes]
         lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.time_s.items()))
@@ -139,7 +145,9 @@ def _structure_of(shapes: dict[str, object], names: list[str], grounded, density
     return st
 
 
-def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha):
+def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_deg=None, support_free=False):
+    """Force-based equilibrium under gravity, disassembly cones, and the optional goals: every
+    tilt of gravity by ``lateral_deg`` (the kinematic design's load cases) and every stage."""
     system = StaticSystem(structure, planar=planar)
     w = system.gravity_vector(gravity)
     force = system.force(w)
@@ -147,7 +155,15 @@ def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha):
     dis = {n: {"half_angle_deg": float(c.half_angle_deg), "assemblable": bool(ok),
                "axis": None if c.axis is None else [float(x) for x in c.axis]}
            for n, (c, ok) in cones.items() if not structure.body(n).grounded}
-    return force, all(d["assemblable"] for d in dis.values()), dis
+    goals = {}
+    if lateral_deg:
+        goals["lateral"] = all(system.force(system.gravity_vector(d)).equilibrium
+                               for d in tilted_gravities(system, gravity, lateral_deg))
+    if support_free:
+        failing = support_free_stages(structure, seq, gravity, planar, None)
+        goals["support_free"] = not failing
+        goals["unsupported_stages"] = failing
+    return force, all(d["assemblable"] for d in dis.values()), dis, goals
 
 
 def _with_mass(structure: Structure, shapes: dict[str, object]) -> Structure:
@@ -265,7 +281,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         raise ModelError("the parts do not touch: no contact to turn into a joint")
 
     t0 = time.perf_counter()
-    force0, assm0, _ = _verdicts(structure, planar, g, seq, alpha_deg)
+    force0, assm0, _, goals0 = _verdicts(structure, planar, g, seq, alpha_deg, lateral_deg, support_free)
     times["verification"] += time.perf_counter() - t0
     report = find_sites(structure, seq, planar)
     if not report.sites:
@@ -333,13 +349,14 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
         after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
-        force1, assm1, dis1 = _verdicts(after, planar, g, seq, alpha_deg)
+        force1, assm1, dis1, goals1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free)
         times["verification"] += time.perf_counter() - t0
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
                               force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,
-                              alpha_deg, kept, it, times, notes)
+                              alpha_deg, kept, it, times, notes, goals0, goals1)
         best = result
-        if force1.equilibrium and (alpha_deg is None or assm1):
+        if force1.equilibrium and (alpha_deg is None or assm1) and all(
+                v for k, v in goals1.items() if k != "unsupported_stages"):
             break
         # iterate: masses from the realised solids; V̄ ⊇ each realised cone that missed its V̄
         kin_struct = _with_mass(structure, current)

@@ -159,3 +159,16 @@ def test_3d_block_on_a_slope_gets_a_patch_joint():
     v0 = volume(slab.wrapped) + volume(blk.wrapped)
     v1 = sum(volume(s) for s in r.parts.values())
     assert abs(v1 - v0) <= 1e-6 * v0 and all(is_valid(s) for s in r.parts.values())
+
+
+def test_lateral_goal_is_met_on_the_solids():
+    """A block on a level frictionless slab stands, but slides when tilted by 8°; designed with
+    lateral_deg=8 its joint holds every ±8° tilt (checked on the solids, force-based)."""
+    from freecad_cone.motion.samples import rectangle
+
+    polys = {"slab": rectangle(-30, -10, 60, 10), "block": rectangle(-10, 0, 20, 15)}
+    r = design_assembly(shapes=prisms_from_polygons(polys, 10.0), grounded=["slab"], alpha_deg=ALPHA, lateral_deg=8.0)
+    assert r.equilibrium_before and r.goals_before["lateral"] is False
+    assert r.goals_after["lateral"] is True and r.equilibrium_after and r.assemblable_after
+    (j,) = r.joints
+    assert j.half_angle_deg < 90.0 - 8.0  # the flanks are steeper than the tilt
