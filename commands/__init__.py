@@ -9,6 +9,7 @@ COMMANDS = [
     ("Cone_Solve", "solve_incremental"),
     ("Cone_LiveSolve", "live_solve"),
     ("Cone_Stability", "stability_report"),
+    ("Cone_Design", "design_cone_joints"),
     ("Cone_Rigidity", "rigidity_report"),
 ]
 

@@ -19,7 +19,9 @@ falls to zero at the rectangle's corners. So B is cut by one slab per shared fac
 * curved faces: the face thickened by ``gap`` (``BRepOffset_MakeOffset`` with thickening — one
   smooth face, which it handles), extended within its surface's own parameter range (the joint
   tools of :mod:`.solids` are larger than the parts; a patch is not, the ring grows into it).
-  The slab starts ``OVERSHOOT·gap`` inside A, so that no tool face coincides with B's face.
+  On C2 surfaces the slab starts ``OVERSHOOT·gap`` inside A, so that no tool face coincides with
+  B's face (the offset of an offset surface that this needs fails on C1 surfaces, which the
+  engine's realised joints can be: there the slab starts on the face).
 
 Next to a patch the slabs' tops would touch tangentially at the patch corners (the patch is tangent
 to the ring there), which OCC's booleans do not survive: the planar slab is made
@@ -222,28 +224,36 @@ def _extended_face(face, margin: float):
     return grown.Reversed() if face.Orientation() == TopAbs_REVERSED else grown
 
 
+def _thicken(face, offset: float):
+    mo = BRepOffset_MakeOffset()
+    mo.Initialize(face, offset, 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc, True, False)
+    mo.MakeOffsetShape(Message_ProgressRange())
+    if not mo.IsDone():
+        raise ClearanceError(f"cannot thicken a joint face (area {S.area(face):.4g}) by {abs(offset):g} "
+                             f"(OCC error {mo.Error()})")
+    return mo.Shape()
+
+
 def _layer(face, gap: float, margin: float):
     """The slab of thickness ``gap`` on B's side of one of B's faces (B's faces point out of B).
 
     A curved face's slab starts ``OVERSHOOT·gap`` on A's side of the face, inside A: a slab whose
-    base coincides with B's face made the cut fail on the patch joints at gaps below 0.1 mm."""
+    base coincides with B's face made the cut fail on the patch joints at gaps below 0.1 mm. That
+    needs the offset of an offset surface, which OCC only builds on C2 surfaces; on C1 surfaces (the
+    joint faces may have double knots) the slab starts on the face."""
     ext = _extended_face(face, margin)
     if BRepAdaptor_Surface(face, False).GetType() == GeomAbs_Plane:
         _, n = _outward_normal_plane(face)
         return BRepPrimAPI_MakePrism(ext, gp_Vec(*(-gap * n))).Shape()
+    surf = BRep_Tool.Surface_s(face)
+    if not (surf.IsCNu(2) and surf.IsCNv(2)):
+        return _thicken(ext, -gap)
     over = OVERSHOOT * gap
     mk = BRepOffsetAPI_MakeOffsetShape()
     mk.PerformByJoin(ext, over, 1e-7)
     if not mk.IsDone():
         raise ClearanceError(f"cannot offset a joint face (area {S.area(face):.4g}) by {over:g}")
-    base = S.sub_shapes(mk.Shape(), TopAbs_FACE)[0]
-    mo = BRepOffset_MakeOffset()
-    mo.Initialize(base, -(gap + over), 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc, True, False)
-    mo.MakeOffsetShape(Message_ProgressRange())
-    if not mo.IsDone():
-        raise ClearanceError(f"cannot thicken a joint face (area {S.area(face):.4g}) by {gap:g} "
-                             f"(OCC error {mo.Error()})")
-    return mo.Shape()
+    return _thicken(S.sub_shapes(mk.Shape(), TopAbs_FACE)[0], -(gap + over))
 
 
 def _edges(shape) -> list:

@@ -113,10 +113,12 @@ class DesignResult:
                  f"{self.iterations} iteration(s)",
                  f"equilibrium: before {self.equilibrium_before}, after {self.equilibrium_after} "
                  f"(relative energy {self.energy_before:.3g} -> {self.energy_after:.3g})",
-                 f"assemblable (alpha {self.alpha_deg}): before {self.assemblable_before}, after {self.assemblable_after}"]
+                 f"assemblable (alpha {self.alpha_deg}): before {self.assemblable_before}, "
+                 f"after {self.assemblable_after}"]
         for j in self.joints:
-            lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, cone {j.half_angle_deg:.1f} deg"
-                         + ("" if j.realisation.feasible else " (constraints not met)"))
+            unmet = "" if j.realisation.feasible else " (constraints not met)"
+            lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, "
+                         f"cone {j.half_angle_deg:.1f} deg{unmet}")
         for key, val in self.goals_after.items():
             if key != "unsupported_stages":
                 lines.append(f"{key.replace('_', '-')}: before {self.goals_before.get(key)}, after {val}")

@@ -280,7 +280,7 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
     results = []
     for val, z in best[:refine]:
         scale = np.array([tilt_max] + [span] * (len(z) - 1))
-        res = minimize(lambda y: evaluate(kind, y * scale)[0], z / scale, method="Nelder-Mead",
+        res = minimize(lambda y, sc=scale: evaluate(kind, y * sc)[0], z / scale, method="Nelder-Mead",
                        options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 250})
         zz = res.x * scale
         v, info = evaluate(kind, zz)

@@ -14,8 +14,9 @@ BIN = os.path.join(REPO, "bin", "freecad-cone")
 def leaning(tmp_path_factory):
     folder = tmp_path_factory.mktemp("design")
     env = dict(os.environ, FREECAD_CONE_FIXTURES=str(folder))
-    r = subprocess.run([os.path.join(REPO, "tools", "fcpy"), os.path.join(REPO, "tests", "cli", "make_design_fixture.py")],
-                       capture_output=True, text=True, env=env, timeout=300)
+    script = os.path.join(REPO, "tests", "cli", "make_design_fixture.py")
+    r = subprocess.run([os.path.join(REPO, "tools", "fcpy"), script], capture_output=True, text=True, env=env,
+                       timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return folder / "leaning.FCStd"
 

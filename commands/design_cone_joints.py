@@ -1,0 +1,36 @@
+"""Cone_Design: design cone joints for the active assembly and write them into the document (MOCCA §5-6)."""
+
+from . import _common
+
+#: the command has no dialog: the defaults of ``bin/freecad-cone design``
+OPTIONS = {"alpha_deg": 5.0, "joint_type": "auto"}
+
+
+def summary(d: dict) -> str:
+    w = d.get("written", {})
+    joints = d.get("joints", [])
+    lines = [f"{len(joints)} cone joint(s): " + ", ".join(
+        f"{'-'.join(j.get('parts', []))} {j.get('type', '?')} "
+        f"({(j.get('realized') or {}).get('half_angle_deg', float('nan')):.1f} deg)" for j in joints)]
+    for key in ("equilibrium_before", "equilibrium_after", "assemblable_after"):
+        if key in d:
+            lines.append(f"{key.replace('_', ' ')}: {d[key]}")
+    if w.get("parts"):
+        lines.append(f"new solids in group '{w['group']}': " + ", ".join(f"{a} -> {b}" for a, b in w["parts"].items()))
+    for r in w.get("not_repointed", []):
+        lines.append(f"joint {r['joint']} {r['reference']}: {', '.join(r['elements'])} not re-pointed "
+                     f"({r.get('action', r['reason'])})")
+    return "\n".join(lines)
+
+
+class Command(_common.AssemblyCommand):
+    icon = "Cone_Design"
+    menu = "Design cone joints"
+    tooltip = ("Design cone joints (alpha 5 deg, joint type auto) so the assembly stands and comes apart; "
+               "the new solids replace the parts in a ConeJoints group, in one undo step")
+
+    def run(self, doc, assembly):
+        from freecad_cone.fc.cone_joints import run_design
+
+        d = run_design(doc, assembly.Name, **OPTIONS)
+        _common.show_result(self.menu, summary(d))
