@@ -255,6 +255,29 @@ def build_parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="list the parts, joints and grounded parts of an assembly")
     info.add_argument("file", metavar="FILE.FCStd")
     info.add_argument("--assembly", metavar="NAME", help="assembly object name or label (when there are several)")
+def format_export(d: dict) -> str:
+    lines = [f"part '{label}': {f['path']}  volume {f['volume']:.6f} mm^3" for label, f in d["files"].items()]
+    lines.append(f"assembly: {d['assembly']}  volume {d['assembly_volume']:.6f} mm^3")
+    for p in d["pairs"]:
+        a, b = p["parts"]
+        if d["clearance"] > 0:
+            lines.append(f"clearance {d['clearance']:g} mm: {b} inset from {a}: distance {p['distance']:.6g} mm, "
+                         f"{p['volume_removed']:.6g} mm^3 removed ({p['expected_removed']:.6g} expected)")
+        else:
+            lines.append(f"joined {a}-{b}: common volume {p['overlap_volume']:.3g} mm^3")
+    return "\n".join(lines)
+
+
+def cmd_export_step(args, out) -> int:
+    from .fc.cone_joints import export_step
+    from .fc.document import open_document
+
+    doc = open_document(args.file)
+    d = export_step(doc, args.outdir, args.assembly, clearance=args.clearance)
+    out.write((json.dumps(d, indent=1, default=_json_default) if args.json else format_export(d)) + "\n")
+    return 0
+
+
     info.add_argument("--json", action="store_true", help="print JSON")
     info.add_argument("--brep", action="store_true", help="include each part's shape as BREP text in --json")
     info.set_defaults(func=cmd_info)
@@ -294,7 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--alpha", type=_alpha, default=5.0, metavar="DEG",
                     help="removal cone half-angle every part must keep ('none': no assemblability goal)")
     ds.add_argument("--joint-type", choices=("n", "z", "auto"), default="auto")
-    ds.add_argument("--sequence", metavar="A,B,C", help="assembly order (default: grounded parts, then the parts' order)")
+    ds.add_argument("--sequence", metavar="A,B,C",
+                    help="assembly order (default: grounded parts, then the parts' order)")
     ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
     ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
@@ -328,3 +352,12 @@ def main(argv=None, out=None, err=None) -> int:
     except ModelError as e:
         err.write(f"freecad-cone: {e}\n")
         return EXIT_BAD_INPUT
+
+    ex = sub.add_parser("export-step", help="one STEP file per part and one for the assembly (mm, by label)")
+    ex.add_argument("file", metavar="FILE.FCStd")
+    ex.add_argument("outdir", metavar="OUTDIR", help="folder for the files (created if its parent exists)")
+    ex.add_argument("--assembly", metavar="NAME")
+    ex.add_argument("--clearance", type=float, default=0.0, metavar="MM",
+                    help="inset one side of every cone joint (from a ConeJoints group) by this gap")
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(func=cmd_export_step)
