@@ -48,3 +48,19 @@ def test_design_json_and_step(leaning, tmp_path):
 def test_design_bad_alpha_is_one_line(leaning):
     r = subprocess.run([BIN, "design", str(leaning), "--alpha", "steep"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "--alpha" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_output_folder_outside_the_shared_ones_is_written_on_the_host():
+    """The FreeCAD root sees only bind-mounted folders: bin/freecad-cone shares each absolute path's folder."""
+    import shutil
+    import tempfile
+
+    base = tempfile.mkdtemp(prefix="fcc-out-", dir=os.path.expanduser("~"))
+    try:
+        out = os.path.join(base, "step")
+        example = os.path.join(REPO, "examples", "four_bar.FCStd")
+        r = subprocess.run([BIN, "export-step", example, out, "--json"], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert sorted(os.listdir(out)) == ["Coupler.step", "Crank.step", "Ground.step", "Rocker.step", "assembly.step"]
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
