@@ -1,0 +1,45 @@
+"""The whole design path inside FreeCAD: read the document, design, write the ConeJoints group,
+read it back (the reader sees the new solids) and undo."""
+
+import FreeCAD as App
+
+from freecad_cone.fc import cone_joints, samples
+from freecad_cone.fc.reader import read_assembly
+from freecad_cone.motion import analyse_stability
+
+
+def test_run_design_writes_stable_cone_joint_parts():
+    doc = App.newDocument("design_fc")
+    try:
+        doc.UndoMode = 1
+        doc.openTransaction("build")
+        samples.leaning_pair(doc)
+        doc.commitTransaction()
+        before = read_assembly(doc, "Assembly", with_brep=True)
+        assert analyse_stability(before, alpha_deg=5.0).equilibrium is False
+        count = len(doc.Objects)
+
+        d = cone_joints.run_design(doc, "Assembly", alpha_deg=5.0)
+        assert d["equilibrium_before"] is False and d["equilibrium_after"] is True
+        assert len(d["joints"]) == 2
+        group = doc.getObject(d["written"]["group"])
+        assert group is not None and len(group.Group) == 3
+        for feat in group.Group:
+            assert feat.Shape.isValid() and feat.Label.endswith("(cone)")
+            assert feat.SourcePart is not None and not feat.SourcePart.Visibility
+
+        # the document now stands: the reader picks up the new solids, the stability analysis agrees
+        after = read_assembly(doc, "Assembly", with_brep=True)
+        assert sorted(p.label for p in after.parts.values()) == ["c0 (cone)", "c1 (cone)", "c2 (cone)"]
+        res = analyse_stability(after, alpha_deg=5.0)
+        assert res.equilibrium is True
+        assert all(p.assemblable for n, p in res.parts.items() if not p.grounded)
+        total = sum(p.volume for p in after.parts.values())
+        assert abs(total - 1500.0) < 1e-3 * 1500.0  # FreeCAD's own volume is ~2e-4 off on B-spline faces
+        assert after.grounded  # the grounded part's replacement is grounded
+
+        doc.undo()
+        assert len(doc.Objects) == count
+        assert sorted(p.label for p in read_assembly(doc, "Assembly").parts.values()) == ["c0", "c1", "c2"]
+    finally:
+        App.closeDocument(doc.Name)
