@@ -20,6 +20,7 @@ solids for the parts it changed, with one cone joint per designable contact:
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -249,10 +250,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     lateral_deg: float | None = None, support_free: bool = False, gravity=(0.0, 0.0, -1.0),
                     density: float | None = None, max_iterations: int = MAX_ITERATIONS,
                     robust_tilt_deg: float = ROBUST_TILT_DEG, samples_2d: int = SAMPLES_2D,
-                    samples_3d: int = SAMPLES_3D) -> DesignResult:
+                    samples_3d: int = SAMPLES_3D, workers: int | None = None) -> DesignResult:
     """Design cone joints for the assembly (module docstring). Either ``model`` (parts need BREP)
     or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names."""
     t_start = time.perf_counter()
+    workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
     kinds = _kinds(joint_type)
     if model is not None:
@@ -317,36 +319,45 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
 
         current = dict(original)
         joints = []
-        for cone in kin.cones:
-            site = cone.site
-            a, b = site.part_a, site.part_b
-            t0 = time.perf_counter()
-            from .solids import fuse
+        from .solids import fuse
 
-            union = fuse(current[a], current[b])
-            direction = kin.directions.get(b)
-            if planar:
-                ps = _planar_site(site, union, axis, spacing, current[a], current[b])
-                rz = realise_planar(cone, ps, system, direction, alpha_deg, kinds=kinds, n_samples=samples_2d,
-                                    wrenches=kin.wrenches.get(site.index))
-            else:
-                ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
-                rz = realise_patch(cone, ps, system, direction, alpha_deg, n_samples=samples_3d,
-                                   wrenches=kin.wrenches.get(site.index))
-            rz.site_index = site.index
+        by_index = {c.site.index: c for c in kin.cones}
+        for batch in _independent_batches(kin.cones):
+            # sites of one batch share no part: their unions, hence their realisations, are independent
+            t0 = time.perf_counter()
+            jobs = []
+            for cone in batch:
+                site = cone.site
+                a, b = site.part_a, site.part_b
+                union = fuse(current[a], current[b])
+                if planar:
+                    ps = _planar_site(site, union, axis, spacing, current[a], current[b])
+                else:
+                    ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
+                opts = ({"kinds": kinds, "n_samples": samples_2d} if planar else {"n_samples": samples_3d})
+                jobs.append((planar, cone, ps, _frame(system), kin.directions.get(b), alpha_deg,
+                             kin.wrenches.get(site.index), opts, union))
+            realised = _realise_all(jobs, workers)
             times["realization"] += time.perf_counter() - t0
-            t0 = time.perf_counter()
-            new_a, new_b, problems = _split(rz, current[a], current[b], union, planar, site)
-            times["solids"] += time.perf_counter() - t0
-            if not problems:
-                current[a], current[b] = new_a, new_b
-            if planar:
-                half, ax = planar_exact_cone(rz.geometry)
-            else:
-                from .joint_cone import patch_exact_half_angle
+            for job, rz in zip(jobs, realised):
+                cone, union = job[1], job[-1]
+                site = cone.site
+                a, b = site.part_a, site.part_b
+                rz.site_index = site.index
+                t0 = time.perf_counter()
+                new_a, new_b, problems = _split(rz, current[a], current[b], union, planar, site)
+                times["solids"] += time.perf_counter() - t0
+                if not problems:
+                    current[a], current[b] = new_a, new_b
+                if planar:
+                    half, ax = planar_exact_cone(rz.geometry)
+                else:
+                    from .joint_cone import patch_exact_half_angle
 
-                half, ax = patch_exact_half_angle(rz.geometry), rz.geometry.u
-            joints.append(JointDesign(site, cone, rz, float(half), np.asarray(ax, float), problems))
+                    half, ax = patch_exact_half_angle(rz.geometry), rz.geometry.u
+                joints.append(JointDesign(site, cone, rz, float(half), np.asarray(ax, float), problems))
+        joints.sort(key=lambda j: j.site.index)
+        del by_index
 
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
@@ -368,6 +379,48 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")
     best.time_s = {**times, "total": time.perf_counter() - t_start}
     return best
+
+
+def _independent_batches(cones: list[SiteCone]) -> list[list[SiteCone]]:
+    """Sites grouped so that no two in a group share a part (a greedy colouring of the line
+    graph of the parts-graph, networkx); groups in site order."""
+    import networkx as nx
+
+    g = nx.Graph()
+    g.add_nodes_from(range(len(cones)))
+    for i, ci in enumerate(cones):
+        for j in range(i):
+            if {ci.site.part_a, ci.site.part_b} & {cones[j].site.part_a, cones[j].site.part_b}:
+                g.add_edge(i, j)
+    colour = nx.greedy_color(g, strategy="smallest_last") if len(g) else {}
+    groups: dict[int, list[int]] = {}
+    for i in range(len(cones)):
+        groups.setdefault(colour[i], []).append(i)
+    return [[cones[i] for i in sorted(v)] for _, v in sorted(groups.items(), key=lambda kv: min(kv[1]))]
+
+
+def _frame(system: StaticSystem):
+    """What the realiser needs of the static system (picklable, unlike its osqp solvers)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(planar=system.planar, basis=system.basis, ref=system.ref, scale=system.scale)
+
+
+def _realise_one(job):
+    planar, cone, ps, frame, direction, alpha, wrenches, opts, _ = job
+    fn = realise_planar if planar else realise_patch
+    return fn(cone, ps, frame, direction, alpha, wrenches=wrenches, **opts)
+
+
+def _realise_all(jobs, workers: int):
+    if workers <= 1 or len(jobs) <= 1:
+        return [_realise_one(j) for j in jobs]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    light = [j[:-1] + (None,) for j in jobs]  # the OCC union stays in this process
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=mp.get_context("fork")) as pool:
+        return list(pool.map(_realise_one, light))
 
 
 def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite):

@@ -197,7 +197,7 @@ def objective(rows, faces, wrenches) -> float:
 
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
-                   min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 3,
+                   min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None) -> Realisation:
     faces, wr = targets(site_cone, system, wrenches)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
