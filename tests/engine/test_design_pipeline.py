@@ -172,3 +172,16 @@ def test_lateral_goal_is_met_on_the_solids():
     assert r.goals_after["lateral"] is True and r.equilibrium_after and r.assemblable_after
     (j,) = r.joints
     assert j.half_angle_deg < 90.0 - 8.0  # the flanks are steeper than the tilt
+
+
+def test_support_free_goal_is_met_on_the_solids():
+    """b1 overhangs the base and falls alone; b2 on its other end balances it. Designed support-free,
+    every stage stands: the base joint holds b1 before b2 is placed."""
+    from freecad_cone.motion.samples import rectangle
+
+    polys = {"base": rectangle(-10, -10, 20, 10), "b1": rectangle(5, 0, 12, 4), "b2": rectangle(5, 4, 4, 10)}
+    r = design_assembly(shapes=prisms_from_polygons(polys, 10.0), grounded=["base"], alpha_deg=ALPHA,
+                        support_free=True)
+    assert r.equilibrium_before and r.goals_before == {"support_free": False, "unsupported_stages": ["b1"]}
+    assert r.goals_after == {"support_free": True, "unsupported_stages": []}
+    assert r.equilibrium_after and r.assemblable_after
