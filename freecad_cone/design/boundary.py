@@ -45,6 +45,57 @@ def section_boundary(shape, origin, normal, spacing: float) -> np.ndarray:
     return np.vstack(pts)
 
 
+def section_loops(shape, origin, normal, spacing: float) -> list[np.ndarray]:
+    """The section's boundary as closed loops of points in order (edges joined into wires with
+    ShapeAnalysis_FreeBounds; each wire walked with BRepTools_WireExplorer, which orients edges)."""
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopTools import TopTools_HSequenceOfShape
+
+    sec = BRepAlgoAPI_Section(shape, gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal))))
+    sec.Build()
+    edges = TopTools_HSequenceOfShape()
+    exp = TopExp_Explorer(sec.Shape(), TopAbs_EDGE)
+    while exp.More():
+        edges.Append(exp.Current())
+        exp.Next()
+    wires = TopTools_HSequenceOfShape()
+    ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges, 1e-6, False, wires)
+    loops = []
+    for i in range(1, wires.Length() + 1):
+        pts = []
+        we = BRepTools_WireExplorer(TopoDS.Wire_s(wires.Value(i)))
+        while we.More():
+            e = _edge_points(we.Current(), spacing)
+            pts.append(e[::-1] if we.Current().Orientation() == TopAbs_REVERSED else e)
+            we.Next()
+        if pts:
+            loops.append(np.vstack(pts))
+    return loops
+
+
+class PlanarRegion:
+    """Even–odd point-in-region test for loops in a plane (vectorised ray casting in 2D)."""
+
+    def __init__(self, loops: list[np.ndarray], e1, e2):
+        self.e1, self.e2 = np.asarray(e1, float), np.asarray(e2, float)
+        segs = []
+        for lp in loops:
+            uv = np.column_stack([lp @ self.e1, lp @ self.e2])
+            segs.append(np.hstack([uv, np.roll(uv, -1, axis=0)]))
+        self.segs = np.vstack(segs) if segs else np.zeros((0, 4))
+
+    def inside(self, points) -> np.ndarray:
+        p = np.atleast_2d(points)
+        x, y = p @ self.e1, p @ self.e2
+        x0, y0, x1, y1 = (self.segs[:, k][None, :] for k in range(4))
+        crosses = (y0 > y[:, None]) != (y1 > y[:, None])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi = x0 + (y[:, None] - y0) * (x1 - x0) / (y1 - y0)
+        return np.count_nonzero(crosses & (x[:, None] < xi), axis=1) % 2 == 1
+
+
 def surface_boundary(shape, spacing: float) -> np.ndarray:
     pts = []
     exp = TopExp_Explorer(shape, TopAbs_FACE)

@@ -34,7 +34,7 @@ from ..motion.analysis import assemblability, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_assembly, from_shapes, parse_density
-from .boundary import section_boundary, surface_boundary
+from .boundary import PlanarRegion, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
 from .kinematic import ROBUST_TILT_DEG, KinematicDesign, KinematicResult, SiteCone, load_cases, tilted_gravities
 from .profiles import N_TYPE, Z_TYPE
@@ -50,6 +50,7 @@ from .realize import (
 from .sites import JointSite, find_sites
 
 MAX_ITERATIONS = 4
+RETRY_MARGIN = 0.2  # of the contact's span, when a joint's split fails (default margin 0.08)
 DEFAULT_ALPHA_DEG = 5.0
 
 
@@ -188,10 +189,13 @@ def _depths(site: JointSite, shape_a, shape_b) -> tuple[float, float]:
 
 
 def _planar_site(site: JointSite, union, axis, spacing, shape_a, shape_b) -> PlanarSite:
-    pts = section_boundary(union, site.centre, axis, spacing)
+    loops = section_loops(union, site.centre, axis, spacing)
+    if not loops:
+        raise ModelError(f"the plane of the joint {site.part_a}-{site.part_b} does not cut the parts")
+    region = PlanarRegion(loops, site.tangents[0], site.normal)
     da, db = _depths(site, shape_a, shape_b)
     return PlanarSite(site.corners[0], site.corners[1], site.normal, site.tangents[0], np.asarray(axis, float),
-                      BoundaryDistance(pts), da, db)
+                      BoundaryDistance(np.vstack(loops), region), da, db)
 
 
 def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
@@ -347,6 +351,19 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 t0 = time.perf_counter()
                 new_a, new_b, problems = _split(rz, current[a], current[b], union, planar, site)
                 times["solids"] += time.perf_counter() - t0
+                if problems:  # e.g. a joint through a thin wall left by another joint: once more, keeping further in
+                    t0 = time.perf_counter()
+                    retry = _realise_one(job[:7] + ({**job[7], "margin": RETRY_MARGIN * site.span},) + job[8:])
+                    retry.site_index = site.index
+                    times["realization"] += time.perf_counter() - t0
+                    t0 = time.perf_counter()
+                    r_a, r_b, r_problems = _split(retry, current[a], current[b], union, planar, site)
+                    times["solids"] += time.perf_counter() - t0
+                    if not r_problems:
+                        rz, new_a, new_b = retry, r_a, r_b
+                        rz.notes.append(f"first realisation not buildable ({'; '.join(problems)}); "
+                                        f"realised again with margin {RETRY_MARGIN:g} x span")
+                        problems = []
                 if not problems:
                     current[a], current[b] = new_a, new_b
                 if planar:

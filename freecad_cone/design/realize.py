@@ -42,7 +42,8 @@ MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
-GOOD_DISTANCE = 1e-6
+GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
+FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
 FACE_WEIGHT = 1e-2
 WRENCH_MARGIN = 0.03  # Σ dist below which V ⊆ V̄ counts as met
 #: weight of the tie-break towards blunt joints: a sharper joint always has a larger cone(N), so
@@ -81,15 +82,20 @@ class BoundaryDistance:
     """Unsigned distance to the boundary of the union of two parts in the joint's plane (2D) or to
     its surface (3D), from dense boundary samples (KD-tree), minus the sampling's chord error."""
 
-    def __init__(self, boundary_points: np.ndarray):
+    def __init__(self, boundary_points: np.ndarray, region=None):
+        self.region = region  # optional inside test (2D): then the distance is signed, < 0 outside
         self.pts = np.asarray(boundary_points, float)
         self.tree = cKDTree(self.pts)
         d, _ = self.tree.query(self.pts, k=2)
         self.err = 0.5 * float(np.max(d[:, 1])) if len(self.pts) > 1 else 0.0
 
     def __call__(self, p) -> np.ndarray:
-        d, _ = self.tree.query(np.atleast_2d(p))
-        return np.maximum(d - self.err, 0.0)
+        p = np.atleast_2d(p)
+        d, _ = self.tree.query(p)
+        d = np.maximum(d - self.err, 0.0)
+        if self.region is not None:
+            d = np.where(self.region.inside(p), d, -d)
+        return d
 
 
 def _unit_rows(f: np.ndarray) -> np.ndarray:
@@ -222,6 +228,12 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         ctrl, _ = _control(kind, z[1:], a)
         gaps = np.diff(ctrl)
         viol += float(np.sum(np.clip(min_width - gaps, 0, None) ** 2)) / span ** 2
+        # exact extremes of the offset (spline overshoot included) within each part's depth along n̂:
+        # the boundary-distance samples alone are unsigned and can step over a thin far wall
+        lo, hi = prof.offset_range()
+        c = abs(math.cos(tilt))
+        viol += (max(0.0, hi * c - (ps.depth_b - margin)) ** 2
+                 + max(0.0, -lo * c - (ps.depth_a - margin)) ** 2) / span ** 2
         inner = (xs > ctrl[1]) & (xs < ctrl[-2])
         if np.any(inner):
             d = ps.boundary(pts[inner])
@@ -239,17 +251,17 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         rz = _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine)
         if rz is None:
             continue
-        if found is None or rz[0] < found[0]:
+        if found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3]):
             found = rz
-        if found[3][4] <= GOOD_DISTANCE and found[3][5] <= 1e-10:
+        if found[3][4] <= GOOD_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
             break
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
     params["tilt_deg"] = math.degrees(float(z[0]))
-    rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= 1e-10, prof, pts, nrm, rows, evals[0])
-    if viol > 1e-10:
+    rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows, evals[0])
+    if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
 
@@ -272,11 +284,12 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
                 else:
                     cands = [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
                 for z in cands:
-                    val, _ = evaluate(kind, np.array(z))
-                    best.append((val, np.array(z)))
+                    val, info = evaluate(kind, np.array(z))
+                    best.append((_rank(val, info), val, np.array(z)))
     if not best:
         return None
     best.sort(key=lambda b: b[0])
+    best = [(val, z) for _, val, z in best]
     results = []
     for val, z in best[:refine]:
         scale = np.array([tilt_max] + [span] * (len(z) - 1))
@@ -288,7 +301,14 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
             zz = z
             v, info = evaluate(kind, z)
         results.append((v, kind, zz, info))
-    return min(results, key=lambda r: r[0])
+    return min(results, key=lambda r: _rank(r[0], r[3]))
+
+
+def _rank(value, info):
+    """Feasible candidates (constraints met) before infeasible ones, then by objective value:
+    an infeasible joint cannot be built (its split fails), however well it would carry the load."""
+    feasible = info is not None and info[5] <= FEASIBLE_VIOLATION
+    return (0 if feasible else 1, value)
 
 
 def _control(kind, params, a):
@@ -355,7 +375,7 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     z = res.x if res.fun <= best_v else best_z
     v, (patch, pts, nrm, rows, dist, viol) = evaluate(z)
     params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2)}
-    rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= 1e-10, patch, pts, nrm, rows, evals[0])
-    if viol > 1e-10:
+    rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm, rows, evals[0])
+    if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz

@@ -22,7 +22,7 @@ def leaning_tower(n: int = 5, tilt_deg: float = 10.0, size: float = 20.0) -> dic
     return polys
 
 
-def stack(n: int = 9, overhang: float = 0.15, width: float = 30.0, height: float = 10.0) -> dict[str, list]:
+def stack(n: int = 9, overhang: float = 0.125, width: float = 30.0, height: float = 15.0) -> dict[str, list]:
     """``n`` blocks on a grounded base, each shifted right by ``overhang`` × width."""
     polys = {"base": rectangle(-width, -height, 3 * width, height)}
     for k in range(n):

@@ -185,3 +185,21 @@ def test_support_free_goal_is_met_on_the_solids():
     assert r.equilibrium_before and r.goals_before == {"support_free": False, "unsupported_stages": ["b1"]}
     assert r.goals_after == {"support_free": True, "unsupported_stages": []}
     assert r.equilibrium_after and r.assemblable_after
+
+
+def test_ten_part_stack_is_designed_into_equilibrium():
+    """MOCCA Fig. 17-like: nine blocks stacked in a staircase that tips over its base (10 parts)."""
+    polys = DS.stack()
+    assert len(polys) == 10
+    shapes = prisms_from_polygons(polys, 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=ALPHA)
+    assert not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert len(r.joints) == 9
+    # a joint whose split fails is left planar and reported (known: one in this stack, see docs/design.md)
+    assert sum(bool(j.split_problems) for j in r.joints) <= 1
+    assert all(d["half_angle_deg"] >= ALPHA for d in r.disassembly_after.values())
+    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
+    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
+    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
+    assert all(is_valid(s) for s in after.values())
