@@ -36,6 +36,8 @@ def main() -> int:
         ("bench_stability.py", [py], []),
         ("bench_rigidity.py", [py], ["--quick"] if args.quick else []),
         ("bench_design.py", [py], ["--quick"] if args.quick else []),
+        # against compas_cra's RBE; prints a skip message and exits 0 without tools/provision-cra.sh's venv
+        ("bench_compas_cra.py", [py], ["--quick"] if args.quick else []),
     ]
     summary = []
     for script, interp, extra in plan:

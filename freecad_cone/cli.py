@@ -228,6 +228,17 @@ def format_rigidity(d: dict) -> str:
         lines.append("moving parts: " + ", ".join(d["moving_parts"]))
     for s in d.get("suggestions", []):
         lines.append(f"suggestion: {s}")
+    for c in d.get("contacts", []):
+        lines.append(f"contact: {c['parts'][0]}–{c['parts'][1]} ({c['kind']}, {c['area']:.4g} mm², "
+                     f"{c['springs']} springs)")
+    opt = d.get("optimization")
+    if opt:
+        for nb in opt.get("not_bars", []):
+            lines.append(f"optimize: part {nb['part']} is not a bar: {nb['reason']}")
+        if "lambda1_before" in opt:
+            lines.append(f"optimize: lambda1 {opt['lambda1_before']:.4g} -> {opt['lambda1_after']:.4g}")
+        if "error" in opt:
+            lines.append(f"optimize: {opt['error']}")
     lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in d["time_s"].items()))
     return "\n".join(lines)
 
@@ -237,24 +248,13 @@ def cmd_rigidity(args, out) -> int:
 
     _, model = _load(args.file, args.assembly, with_brep=True)
     result = analyse_rigidity(model, modes=args.modes, suggest=args.suggest, optimize=args.optimize,
-                              element_size=args.element_size)
+                              element_size=args.element_size, contacts=args.contacts,
+                              contact_stiffness=args.contact_stiffness)
     d = result.to_dict()
     out.write((json.dumps(d, indent=1, default=_json_default) if args.json else format_rigidity(d)) + "\n")
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
-        prog="freecad-cone",
-        description="Assemblies that go together easily and then stay put: incremental mate "
-        "solving, cone-joint design and worst-case rigidity for FreeCAD 1.x assemblies.",
-    )
-    p.add_argument("--version", action="version", version=f"freecad-cone {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    info = sub.add_parser("info", help="list the parts, joints and grounded parts of an assembly")
-    info.add_argument("file", metavar="FILE.FCStd")
-    info.add_argument("--assembly", metavar="NAME", help="assembly object name or label (when there are several)")
 def format_export(d: dict) -> str:
     lines = [f"part '{label}': {f['path']}  volume {f['volume']:.6f} mm^3" for label, f in d["files"].items()]
     lines.append(f"assembly: {d['assembly']}  volume {d['assembly_volume']:.6f} mm^3")
@@ -278,6 +278,18 @@ def cmd_export_step(args, out) -> int:
     return 0
 
 
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="freecad-cone",
+        description="Assemblies that go together easily and then stay put: incremental mate "
+        "solving, cone-joint design and worst-case rigidity for FreeCAD 1.x assemblies.",
+    )
+    p.add_argument("--version", action="version", version=f"freecad-cone {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    info = sub.add_parser("info", help="list the parts, joints and grounded parts of an assembly")
+    info.add_argument("file", metavar="FILE.FCStd")
+    info.add_argument("--assembly", metavar="NAME", help="assembly object name or label (when there are several)")
     info.add_argument("--json", action="store_true", help="print JSON")
     info.add_argument("--brep", action="store_true", help="include each part's shape as BREP text in --json")
     info.set_defaults(func=cmd_info)
@@ -334,8 +346,21 @@ def cmd_export_step(args, out) -> int:
     rg.add_argument("--suggest", type=int, default=0, metavar="N", help="propose N reinforcing bars")
     rg.add_argument("--optimize", action="store_true", help="optimise a linkage's joint positions (§5.1)")
     rg.add_argument("--element-size", type=float, metavar="MM")
+    rg.add_argument("--contacts", action=argparse.BooleanOptionalAction, default=True,
+                    help="springs at contacts between parts not joined by a joint (default: on)")
+    rg.add_argument("--contact-stiffness", type=float, metavar="N/MM3",
+                    help="normal contact stiffness per contact area (default: E/h of the parts)")
     rg.add_argument("--json", action="store_true")
     rg.set_defaults(func=cmd_rigidity)
+
+    ex = sub.add_parser("export-step", help="one STEP file per part and one for the assembly (mm, by label)")
+    ex.add_argument("file", metavar="FILE.FCStd")
+    ex.add_argument("outdir", metavar="OUTDIR", help="folder for the files (created if its parent exists)")
+    ex.add_argument("--assembly", metavar="NAME")
+    ex.add_argument("--clearance", type=float, default=0.0, metavar="MM",
+                    help="inset one side of every cone joint (from a ConeJoints group) by this gap")
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(func=cmd_export_step)
     return p
 
 
@@ -352,12 +377,3 @@ def main(argv=None, out=None, err=None) -> int:
     except ModelError as e:
         err.write(f"freecad-cone: {e}\n")
         return EXIT_BAD_INPUT
-
-    ex = sub.add_parser("export-step", help="one STEP file per part and one for the assembly (mm, by label)")
-    ex.add_argument("file", metavar="FILE.FCStd")
-    ex.add_argument("outdir", metavar="OUTDIR", help="folder for the files (created if its parent exists)")
-    ex.add_argument("--assembly", metavar="NAME")
-    ex.add_argument("--clearance", type=float, default=0.0, metavar="MM",
-                    help="inset one side of every cone joint (from a ConeJoints group) by this gap")
-    ex.add_argument("--json", action="store_true")
-    ex.set_defaults(func=cmd_export_step)

@@ -260,7 +260,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
     params["tilt_deg"] = math.degrees(float(z[0]))
-    rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows, evals[0])
+    rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows,
+                     evals[0])
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
@@ -375,7 +376,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     z = res.x if res.fun <= best_v else best_z
     v, (patch, pts, nrm, rows, dist, viol) = evaluate(z)
     params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2)}
-    rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm, rows, evals[0])
+    rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm, rows,
+                     evals[0])
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz

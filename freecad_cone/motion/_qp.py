@@ -71,6 +71,12 @@ class QP:
             self._solver.setup(sp.triu(sp.csc_matrix(P), format="csc"), np.asarray(q, float), sp.csc_matrix(A),
                                np.asarray(l, float), np.asarray(u, float), **opts)
 
+    def warm_start(self, x=None, y=None) -> None:
+        """Start the next solve from this primal and/or dual point (instead of the last solution)."""
+        kw = {k: np.asarray(v, float) for k, v in (("x", x), ("y", y)) if v is not None}
+        if kw:
+            self._solver.warm_start(**kw)
+
     def solve(self, q=None, l=None, u=None) -> QPResult:
         upd = {k: np.asarray(v, float) for k, v in (("q", q), ("l", l), ("u", u)) if v is not None}
         with quiet_stdout():

@@ -199,6 +199,8 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
     """
     from . import _occ_contacts as occ
 
+    if not shapes:
+        return ContactReport()
     boxes = [S.bounding_box(s) for _, s in shapes]
     lo = np.min([b[0] for b in boxes], axis=0)
     hi = np.max([b[1] for b in boxes], axis=0)

@@ -92,6 +92,7 @@ class StaticSystem:
         self._build_rows(friction_directions, samples_2d)
         self._mqp: QP | None = None
         self._fqp: QP | None = None
+        self._last_motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (w, v*, osqp's y*)
 
     # -- rows ---------------------------------------------------------------------------------
 
@@ -123,10 +124,8 @@ class StaticSystem:
         return c.points[idx], c.normals[idx]
 
     def _build_rows(self, directions, samples_2d):
-        data_rows, cols, vals = [], [], []
-        self.row_contact: list[int] = []
-        self.row_force: list[np.ndarray] = []  # 3D force direction of each row
-        r = 0
+        # per contact and generator, a block of rows: +row on part B's columns, −row on part A's
+        blocks, contact_ids, forces = [], [], []
         for ci, c in enumerate(self.structure.contacts):
             pts, nrm = self._contact_points(c, samples_2d)
             for g in self._generators(nrm, directions):
@@ -134,19 +133,27 @@ class StaticSystem:
                     rows = planar_generalized_normals(pts, g, self.basis, self.ref, self.scale)
                 else:
                     rows = generalized_normals(pts, g, self.ref, self.scale)
-                for k in range(len(rows)):
-                    for part, sign in ((c.part_b, 1.0), (c.part_a, -1.0)):
-                        if part in self.col:
-                            base = self.col[part]
-                            data_rows.extend([r] * self.dof)
-                            cols.extend(range(base, base + self.dof))
-                            vals.extend(sign * rows[k])
-                    self.row_contact.append(ci)
-                    self.row_force.append(g[k])
-                    r += 1
+                blocks.append((c.part_a, c.part_b, rows))
+                contact_ids.append(np.full(len(rows), ci))
+                forces.append(g)
+        d = self.dof
+        r, data_rows, cols, vals = 0, [], [], []
+        for part_a, part_b, rows in blocks:
+            k = len(rows)
+            for part, sign in ((part_b, 1.0), (part_a, -1.0)):
+                if part in self.col:
+                    data_rows.append(np.repeat(np.arange(r, r + k), d))
+                    cols.append(np.tile(np.arange(self.col[part], self.col[part] + d), k))
+                    vals.append(sign * rows.ravel())
+            r += k
         self.nrows = r
-        self.B = sp.csc_matrix((vals, (data_rows, cols)), shape=(r, self.nv))
-        self.row_contact = np.array(self.row_contact, dtype=int)
+
+        def cat(parts, dtype):
+            return np.concatenate(parts) if parts else np.zeros(0, dtype)
+
+        self.B = sp.csc_matrix((cat(vals, float), (cat(data_rows, int), cat(cols, int))), shape=(r, self.nv))
+        self.row_contact = cat(contact_ids, int)
+        self.row_force = np.vstack(forces) if forces else np.zeros((0, 3))  # 3D force direction of each row
 
     # -- loads --------------------------------------------------------------------------------
 
@@ -244,6 +251,8 @@ class StaticSystem:
                 raise RuntimeError(f"motion-based equilibrium QP not solved: {res.status}")
             # at the iteration limit (loads exactly on a face of the feasible cone) the last iterate is kept
             v, status = res.x, res.status
+            if res.solved and len(res.y) == self.nrows:
+                self._last_motion = (w.copy(), v.copy(), res.y.copy())
         # at the optimum wᵀv* = ‖v*‖² (KKT: v* = w + Bᵀf*, f*ᵀBv* = 0), so E = ½‖v*‖²; unlike wᵀv − ½vᵀv,
         # this is second order in the solver's error on v, which matters for E ≈ 0 verdicts
         energy = 0.5 * float(v @ v)
@@ -266,24 +275,34 @@ class StaticSystem:
             f = np.zeros(0)
             status = "no contact"
         else:
+            l = np.concatenate([-w, np.zeros(m)])
+            u = np.concatenate([-w, np.full(m, np.inf)])
             if self._fqp is None:
                 P = sp.block_diag([sp.csc_matrix((m, m)), sp.eye(n)], format="csc")
                 A = sp.vstack([sp.hstack([self.B.T, sp.eye(n)]), sp.hstack([sp.eye(m), sp.csc_matrix((m, n))])],
                               format="csc")
-                l = np.concatenate([-w, np.zeros(m)])
-                u = np.concatenate([-w, np.full(m, np.inf)])
                 self._fqp = QP(P, np.zeros(m + n), A, l, u, eps_abs=self.eps, eps_rel=self.eps)
-                res = self._fqp.solve()
+                upd = {}
             else:
-                res = self._fqp.solve(l=np.concatenate([-w, np.zeros(m)]), u=np.concatenate([-w, np.full(m, np.inf)]))
+                upd = {"l": l, "u": u}
+            last = self._last_motion
+            if last is not None and np.array_equal(last[0], w):
+                # the motion solution for the same load maps onto the force problem's primal-dual pair
+                # (f = −y ≥ 0, s = −v; multipliers v for Bᵀf + s = −w and −Bv for f ≥ 0). osqp still
+                # iterates until the force problem's own residuals meet eps, so this only saves time.
+                _, v_m, y_m = last
+                self._fqp.warm_start(x=np.concatenate([np.clip(-y_m, 0, None), -v_m]),
+                                     y=np.concatenate([v_m, -(self.B @ v_m)]))
+            res = self._fqp.solve(**upd)
             if not res.solved and not np.all(np.isfinite(res.x)):
                 raise RuntimeError(f"force-based equilibrium QP not solved: {res.status}")
             f, s, status = np.clip(res.x[:m], 0, None), res.x[m:], res.status
         energy = 0.5 * float(s @ s)
         rel, eq = self._verdict(energy, w, reference_energy)
-        forces = [np.zeros(3) for _ in self.structure.contacts]
-        for k in range(m):
-            forces[self.row_contact[k]] = forces[self.row_contact[k]] + f[k] * self.row_force[k]
+        per_contact = np.zeros((len(self.structure.contacts), 3))
+        if m:
+            np.add.at(per_contact, self.row_contact, f[:, None] * self.row_force)
+        forces = list(per_contact)
         return ForceSolution(energy, rel, eq, self._split(s), forces, status)
 
 

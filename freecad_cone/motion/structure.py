@@ -160,6 +160,8 @@ def from_assembly(assembly: Assembly, density: float | None = None, tol: float |
 
     Density: ``density`` if given, else the part's material Density, else :data:`DEFAULT_DENSITY`.
     """
+    if not assembly.parts:
+        raise ModelError(f"assembly '{assembly.label or assembly.name}' has no parts")
     shapes, dens = [], {}
     for part in assembly.parts.values():
         if not part.brep:

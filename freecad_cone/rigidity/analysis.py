@@ -11,7 +11,8 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from ..model import Assembly
-from .eigen import Eigen, choose_backend, ritz_shift, smallest_eigenpairs
+from .contacts import DEFAULT_TANGENTIAL
+from .eigen import ND_MIN_PART_NODES, Eigen, choose_backend, mass_eigenpairs, ritz_shift, smallest_eigenpairs
 from .kinematics import ZeroModes, body_twist_basis, describe_motion, zero_modes
 from .system import FESystem, build_system
 
@@ -49,6 +50,8 @@ class RigidityResult:
     n_joints: int
     time_s: dict[str, float]
     backend: str = ""
+    contacts: list[dict] = field(default_factory=list)
+    skipped_contacts: list[dict] = field(default_factory=list)
     optimization: dict | None = None
     warnings: list[str] = field(default_factory=list)
     displacement: np.ndarray | None = field(default=None, repr=False)  # worst-case Δx*, (n_nodes, 3)
@@ -74,6 +77,8 @@ class RigidityResult:
             "moving_parts": self.moving_parts,
             "worst_load": self.worst_load,
             "suggestions": self.suggestions,
+            "contacts": self.contacts,
+            "skipped_contacts": self.skipped_contacts,
             "optimization": self.optimization,
             "n_nodes": self.n_nodes,
             "n_parts": self.n_parts,
@@ -90,7 +95,8 @@ class RigidityResult:
             ", ".join(self.moving_parts) + ")"
         return (f"{verdict}; lambda1 = {self.lambda1:.6g} N/mm (plain), lambda1_mass = {self.lambda1_mass:.6g} 1/s², "
                 f"substructure {self.lambda1_substructure:.6g}; {self.trivial_modes} trivial, "
-                f"{self.rigid_body_modes} rigid-body mode(s); {self.n_nodes} nodes; {self.time_s['total']:.2f} s")
+                f"{self.rigid_body_modes} rigid-body mode(s); {len(self.contacts)} contact(s) as springs; "
+                f"{self.n_nodes} nodes; {self.time_s['total']:.2f} s")
 
 
 @dataclass
@@ -114,19 +120,27 @@ def solve_system(system: FESystem, modes: int = 4, mass: bool = True, backend: s
     Zn = Phi @ zm.null if zm.null.shape[1] else np.zeros((len(free), 0))
     Zq = la.orth(Zn) if Zn.size else Zn
     nz = zm.null.shape[1]
+    largest = max(len(v) for v in system.part_nodes.values())
     if backend == "auto":
-        backend = choose_backend(max(len(v) for v in system.part_nodes.values()))
-    plain = smallest_eigenpairs(A, modes, Zq, backend=backend, estimate=ritz_shift(A, Phi, nz))
+        backend = choose_backend(largest)
+    # free dofs come in node triples; the coordinates select SuperLU's nested-dissection ordering
+    coords = system.nodes[free[::3] // 3] if largest >= ND_MIN_PART_NODES else None
+    plain = smallest_eigenpairs(A, modes, Zq, backend=backend, estimate=ritz_shift(A, Phi, nz), coords=coords)
     m = np.repeat(system.mass, 3)[free]
     eig_m = None
     if mass:
         d = 1.0 / np.sqrt(m)
-        Am = (sp.diags(d) @ A @ sp.diags(d)).tocsr()
         Zm = la.orth(np.sqrt(m)[:, None] * Zn) if Zn.size else Zn
-        eig_m = smallest_eigenpairs(Am, modes, Zm, backend=backend,
-                                    estimate=ritz_shift(Am, sp.diags(np.sqrt(m)) @ Phi, nz))
+        eig_m = mass_eigenpairs(A, m, modes, Zm, plain)
+        if eig_m is None:  # LOBPCG did not converge: shift-invert with a factor of its own
+            Am = (sp.diags(d) @ A @ sp.diags(d)).tocsr()
+            eig_m = smallest_eigenpairs(Am, modes, Zm, backend=backend, coords=coords,
+                                        estimate=ritz_shift(Am, sp.diags(np.sqrt(m)) @ Phi, nz))
         eig_m.vectors = d[:, None] * eig_m.vectors
         eig_m.vectors /= np.linalg.norm(eig_m.vectors, axis=0)
+    plain.factor = None  # its memory (hundreds of MB on big meshes) is not needed past this point
+    if eig_m is not None:
+        eig_m.factor = None
     return Solved(zm, free, A, Zq, plain, eig_m, m)
 
 
@@ -143,7 +157,9 @@ def _per_part(system: FESystem, f: np.ndarray) -> dict[str, dict]:
 def analyse_rigidity(assembly: Assembly, modes: int = 4, suggest: int = 0, optimize: bool = False,
                      element_size: float | dict | None = None, joint_stiffness: dict | None = None,
                      joint_radius: float | None = None, mass: bool = True, backend: str = "auto",
-                     between: tuple[str, str] | None = None, keep_system: bool = True) -> RigidityResult:
+                     between: tuple[str, str] | None = None, keep_system: bool = True, contacts: bool = True,
+                     contact_stiffness: float | None = None,
+                     contact_tangential: float = DEFAULT_TANGENTIAL) -> RigidityResult:
     """Worst-case rigidity of ``assembly`` at its current poses (Liu et al. 2022, §4).
 
     ``modes``: non-zero eigenpairs to compute; ``suggest``: number of reinforcing bars to propose
@@ -151,10 +167,14 @@ def analyse_rigidity(assembly: Assembly, modes: int = 4, suggest: int = 0, optim
     linkage geometry optimisation (§5.1) when the assembly is a linkage of straight bars.
     ``element_size`` (mm, or {part: mm}), ``joint_stiffness`` ({joint: N/m or {direction: N/m}}) and
     ``joint_radius`` (mm) are passed to ``build_system``.  ``backend``: "auto", "pardiso" or "superlu".
+    ``contacts``: springs at the contacts between parts that share no joint (``contacts.py``: bilateral
+    normal springs of ``contact_stiffness`` N/mm³, default E/h, and tangential ones ``contact_tangential``
+    times as stiff).
     """
     with _single_threaded_blas():
         return _analyse(assembly, modes, suggest, optimize, element_size, joint_stiffness, joint_radius, mass,
-                        backend, between, keep_system)
+                        backend, between, keep_system, dict(contacts=contacts, contact_stiffness=contact_stiffness,
+                                                            contact_tangential=contact_tangential))
 
 
 def _single_threaded_blas():
@@ -168,9 +188,9 @@ def _single_threaded_blas():
 
 
 def _analyse(assembly, modes, suggest, optimize, element_size, joint_stiffness, joint_radius, mass, backend,
-             between, keep_system) -> RigidityResult:
+             between, keep_system, contact_options) -> RigidityResult:
     t0 = time.perf_counter()
-    system = build_system(assembly, element_size, joint_stiffness, joint_radius)
+    system = build_system(assembly, element_size, joint_stiffness, joint_radius, **contact_options)
     t1 = time.perf_counter()
     solved = solve_system(system, modes, mass, backend)
     t2 = time.perf_counter()
@@ -184,8 +204,8 @@ def _analyse(assembly, modes, suggest, optimize, element_size, joint_stiffness, 
 
         result.optimization = optimise_assembly_linkage(assembly, element_size=element_size)
     t3 = time.perf_counter()
-    result.time_s = {"mesh": system.time_mesh, "stiffness": system.time_stiffness, "eigen": t2 - t1,
-                     "total": t3 - t0}
+    result.time_s = {"mesh": system.time_mesh, "stiffness": system.time_stiffness, "contacts": system.time_contacts,
+                     "eigen": t2 - t1, "total": t3 - t0}
     result.warnings = list(assembly.warnings) + system.warnings
     if not keep_system:
         result.system = None
@@ -212,4 +232,6 @@ def result_from(system: FESystem, solved: Solved) -> RigidityResult:
         zero_modes=motions, trivial_modes=zm.trivial, rigid_body_modes=zm.rigid, moving_parts=moving,
         worst_load=_per_part(system, f.reshape(-1, 3)), suggestions=[], n_nodes=system.n_nodes,
         n_parts=len(system.part_nodes), n_joints=len(system.joints),
-        time_s={}, backend=plain.backend, displacement=u.reshape(-1, 3), load=f.reshape(-1, 3), system=system)
+        time_s={}, backend=plain.backend, contacts=[c.to_dict() for c in system.contacts],
+        skipped_contacts=list(system.skipped_contacts), displacement=u.reshape(-1, 3), load=f.reshape(-1, 3),
+        system=system)

@@ -57,6 +57,17 @@ def _constraint_matrix(system: FESystem, Phi: sp.csr_matrix) -> np.ndarray:
     blocks = [jc.A @ Phi[jc.dofs].toarray() for jc in system.joints if len(jc.A)]
     for dofs, w, _ in system.extra_K:
         blocks.append(w[None, :] @ Phi[dofs].toarray())
+    for c in system.contacts:
+        # up to 12 rows (two bodies) with the same null space as the contact's 3 rows per spring point,
+        # scaled like one row; sqrt(stiffness) weights, so a zero-stiffness row would not count
+        GP = sp.csr_matrix(sp.diags(np.sqrt(c.stiffness / c.stiffness.max())) @ c.G @ Phi)
+        cols = np.unique(GP.indices)
+        if len(cols) == 0:
+            continue
+        R = np.linalg.qr(GP[:, cols].toarray(), mode="r")
+        row = np.zeros((R.shape[0], Phi.shape[1]))
+        row[:, cols] = R / np.sqrt(len(c.points))
+        blocks.append(row)
     return np.vstack(blocks) if blocks else np.zeros((0, Phi.shape[1]))
 
 

@@ -10,6 +10,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from ..model import Assembly
+from .contacts import DEFAULT_TANGENTIAL, ContactSprings
 from .fem import lumped_mass, tet_stiffness
 from .joints import BLOCKED_STIFFNESS, DEFAULT_STIFFNESS, JointConstraint, joint_kinematics, joint_rows, select_nodes
 from .materials import DEFAULT_MATERIAL, Material, material_of
@@ -56,6 +57,9 @@ class FESystem:
     extra_K: list[tuple[np.ndarray, np.ndarray, float]] = field(default_factory=list)  # (dofs, w, k): k (w·u)²
     surface: dict[str, np.ndarray] = field(default_factory=dict)  # global indices of each part's boundary nodes
     meshes: dict[str, TetMesh] = field(default_factory=dict)  # world coordinates
+    contacts: list[ContactSprings] = field(default_factory=list)
+    skipped_contacts: list[dict] = field(default_factory=list)
+    time_contacts: float = 0.0
 
     @property
     def n_nodes(self) -> int:
@@ -65,8 +69,10 @@ class FESystem:
         return joint_matrix(self.joints, self.n_nodes)
 
     def stiffness(self) -> sp.csr_matrix:
-        """K + J (+ reinforcement bars), N/mm."""
+        """K + J (+ contact springs, reinforcement bars), N/mm."""
         A = self.K + self.J()
+        for c in self.contacts:
+            A = A + c.matrix()
         for dofs, w, k in self.extra_K:
             A = A + sp.coo_matrix((k * np.outer(w, w).ravel(), (np.repeat(dofs, len(dofs)), np.tile(dofs, len(dofs)))),
                                   shape=A.shape).tocsr()
@@ -145,7 +151,8 @@ def _joint_stiffness(joint, labels, blocked, overrides) -> np.ndarray:
 
 def build_system(assembly: Assembly, element_size: float | dict | None = None, joint_stiffness: dict | None = None,
                  joint_radius: float | None = None, default_material: Material = DEFAULT_MATERIAL,
-                 max_joint_nodes: int = 16) -> FESystem:
+                 max_joint_nodes: int = 16, contacts: bool = True, contact_stiffness: float | None = None,
+                 contact_tangential: float = DEFAULT_TANGENTIAL) -> FESystem:
     """Mesh every part, assemble K and the joints' J (paper §4.1) for ``assembly`` at its current poses.
 
     ``element_size``: mm for every part, or {part name: mm}; default per part: see ``default_element_size``.
@@ -153,6 +160,9 @@ def build_system(assembly: Assembly, element_size: float | dict | None = None, j
     (1e4 N/m; 1e8 N/m along directions blocked by material, e.g. along a revolute pin).
     ``joint_radius``: mm around the joint origin whose nodes carry a joint (default: the picked circle's
     or cylinder's radius, else half the part's middle bounding-box extent).
+    ``contacts``: add springs at the contacts between parts that share no joint (see ``contacts.py``), with
+    ``contact_stiffness`` N/mm³ normal to the contact (default E/h) and ``contact_tangential`` times that
+    along it.
     """
     t0 = time.perf_counter()
     warnings: list[str] = []
@@ -219,6 +229,14 @@ def build_system(assembly: Assembly, element_size: float | dict | None = None, j
         joints.append(JointConstraint(j.name, j.type, (j.part1, j.part2), (sides[0], other), A, s, labels,
                                       kin.origin, kin.note))
     t2 = time.perf_counter()
-    return FESystem(nodes, K, np.concatenate(masses), joints, bodies, part_nodes, fixed, mats, sizes, warnings,
-                    time_mesh=t1 - t0, time_stiffness=t2 - t1, surface=surface, meshes=meshes)
+    system = FESystem(nodes, K, np.concatenate(masses), joints, bodies, part_nodes, fixed, mats, sizes, warnings,
+                      time_mesh=t1 - t0, time_stiffness=t2 - t1, surface=surface, meshes=meshes)
+    if contacts and len(meshes) > 1:
+        from .contacts import contact_springs
+
+        system.contacts, system.skipped_contacts, more = contact_springs(assembly, system, contact_stiffness,
+                                                                         contact_tangential)
+        system.warnings.extend(more)
+    system.time_contacts = time.perf_counter() - t2
+    return system
 

@@ -118,3 +118,50 @@ def _has_pardiso():
     except ImportError:
         return False
     return True
+
+
+def test_nested_dissection_ordering_solves_the_same_with_less_fill():
+    import cadquery as cq
+    import scipy.sparse as sp
+
+    from freecad_cone.rigidity.eigen import Factor, nested_dissection, node_graph
+
+    mesh = mesh_brep(brep_text(cq.Workplane().box(40, 20, 20)), 2.0)
+    K = tet_stiffness(mesh, DEFAULT_MATERIAL)
+    B = K + 1e-6 * K.diagonal().max() * sp.identity(K.shape[0])
+    order = nested_dissection(node_graph(B), mesh.nodes)
+    assert np.array_equal(np.sort(order), np.arange(len(mesh.nodes)))
+    nd, mmd = Factor(B, "superlu", mesh.nodes), Factor(B, "superlu")
+    b = np.random.default_rng(0).standard_normal((K.shape[0], 2))
+    x = nd.solve(b)
+    assert np.abs(B @ x - b).max() < 1e-9 * np.abs(b).max()
+    assert np.allclose(x, mmd.solve(b), rtol=1e-8, atol=1e-12 * np.abs(x).max())
+    assert nd._lu.L.nnz < 0.95 * mmd._lu.L.nnz
+
+
+@pytest.mark.parametrize("case", ["braced linkage", "beam"])
+def test_lumped_mass_modes_from_the_shared_factor_match_their_own_shift_invert(case):
+    """solve_system gets the lumped-mass eigenpairs by LOBPCG preconditioned with the plain problem's
+    factor; the reference factorises D(K+J)D itself (the method before)."""
+    import scipy.linalg as la
+    import scipy.sparse as sp
+
+    from freecad_cone.rigidity.analysis import solve_system
+    from freecad_cone.rigidity.builders import linkage_assembly
+    from freecad_cone.rigidity.system import build_system
+
+    if case == "beam":
+        part = Part("Beam", "Beam", Pose(), brep=beam_brep(), material=STEEL)
+        system = build_system(Assembly("One", parts={"Beam": part}), element_size=2.5)
+    else:  # stiff joints (1e8 N/m along the pins) next to soft ones: the hard case for iterative solvers
+        square = [(0, 0, 0), (100, 0, 0), (100, 100, 0), (0, 100, 0)]
+        system = build_system(linkage_assembly(square, [[0, 1], [1, 2], [2, 3], [3, 0], [0, 2]]), element_size=5.0)
+    solved = solve_system(system, modes=4)
+    assert solved.mass.backend.startswith("lobpcg")
+    m = solved.mass_diag
+    d = 1.0 / np.sqrt(m)
+    Am = (sp.diags(d) @ solved.A @ sp.diags(d)).tocsr()
+    ref = smallest_eigenpairs(Am, 4, la.orth(np.sqrt(m)[:, None] * solved.null), backend="superlu")
+    assert np.allclose(solved.mass.values, ref.values, rtol=1e-6)
+    u = d * ref.vectors[:, 0]
+    assert abs(u @ solved.mass.vectors[:, 0]) / np.linalg.norm(u) > 1 - 1e-6

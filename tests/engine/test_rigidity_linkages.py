@@ -114,3 +114,94 @@ def test_geometry_optimisation_raises_lambda1_of_a_tall_triangle():
     assert out["lambda1_after_remeshed"] > out["lambda1_before_remeshed"]
     assert out["points_after"][:2] == out["points_before"][:2]  # the fixed bottom edge stays
     assert np.all(np.diff(out["history"]) >= 0)
+
+
+def _box_bar(name, p, q, z, width=8.0, height=5.0):
+    """A FreeCAD-style bar: a box from pivot p to pivot q, pivots on its local edge y = 0 (as fc.samples)."""
+    import cadquery as cq
+
+    from freecad_cone.model import Part, Pose
+    from freecad_cone.rigidity.builders import brep_text
+
+    d = np.subtract(q, p)
+    pose = Pose.from_axis_angle([0, 0, 1], np.arctan2(d[1], d[0]), [p[0], p[1], z])
+    solid = cq.Workplane().box(float(np.hypot(*d)), width, height, centered=False)
+    return Part(name, name, pose, brep=brep_text(solid))
+
+
+def _pin(name, jtype, a, b, point):
+    from freecad_cone.model import Joint, Pose
+
+    at = Pose(point)
+    return Joint(name, jtype, a.name, b.name, a.placement.inverse() * at, b.placement.inverse() * at)
+
+
+def bar_triangle_with_a_block():
+    """A triangle of three box bars pinned at their edges (no ``linkage`` spec), plus a block fixed under
+    the grounded bar: what a FreeCAD document gives."""
+    import cadquery as cq
+
+    from freecad_cone.model import Assembly, Part, Pose
+    from freecad_cone.rigidity.builders import brep_text
+
+    A, B, C = (0.0, 0.0), (100.0, 0.0), (25.0, 150.0)
+    ground, left, right = _box_bar("Ground", A, B, 0.0), _box_bar("Left", A, C, 5.0), _box_bar("Right", B, C, 10.0)
+    block = Part("Block", "Block", Pose([40.0, 0.0, -20.0]),
+                 brep=brep_text(cq.Workplane().box(20, 8, 20, centered=False)))
+    joints = [_pin("PinA", "Revolute", ground, left, (*A, 5.0)), _pin("PinB", "Revolute", ground, right, (*B, 7.5)),
+              _pin("PinC", "Revolute", left, right, (*C, 10.0)), _pin("Glue", "Fixed", ground, block, (50.0, 4.0, 0.0))]
+    parts = {p.name: p for p in (ground, left, right, block)}
+    return Assembly("Bars", parts=parts, joints=joints, grounded=["Ground"])
+
+
+def test_geometry_optimisation_of_any_assembly_of_bars():
+    from freecad_cone.rigidity.linkage import BarLinkage, optimise_bar_linkage
+
+    a = bar_triangle_with_a_block()
+    model = BarLinkage(a, element_size=6.0)
+    assert [n["part"] for n in model.not_bars] == ["Block"] and model.not_bars[0]["reason"].startswith("not slender")
+    assert model.normal is not None and abs(model.normal[2]) == pytest.approx(1.0)
+    assert set(model.bars) == {"Ground", "Left", "Right"}
+    # the ends of each bar are its outermost joint points; the block's joint is a middle point of Ground
+    assert len(model.bars["Ground"]["vertices"]) == 3
+    out = optimise_bar_linkage(a, iterations=2, element_size=6.0)
+    assert "error" not in out and out["lambda1_after"] > 1.02 * out["lambda1_before"] > 0
+    assert np.all(np.diff(out["history"]) >= 0)
+    moved = {name: np.subtract(j["after"], j["before"]) for name, j in out["joints"].items()}
+    # the grounded bar's and the block's joint points stay; the apex moves in the plane of the linkage
+    for name in ("PinA", "PinB", "Glue"):
+        assert np.abs(moved[name]).max() == 0.0
+    assert np.linalg.norm(moved["PinC"][:2]) > 1.0 and moved["PinC"][2] == pytest.approx(0.0, abs=1e-12)
+    assert out["not_bars"] == model.not_bars
+
+
+def test_generic_bar_model_reproduces_the_linkage_builder_values():
+    from freecad_cone.rigidity.linkage import BarLinkage, LinkageModel
+
+    tri = linkage_assembly([(0, 0, 0), (100, 0, 0), (25, 150, 0)], [[0, 1], [1, 2], [2, 0]])
+    lam_spec, _ = LinkageModel(tri, element_size=6.0).lambda1(np.asarray(tri.linkage["points"], float))
+    del tri.linkage
+    generic = BarLinkage(tri, element_size=6.0)
+    lam, solved = generic.lambda1(generic.points)
+    assert lam == pytest.approx(lam_spec, rel=1e-9)
+    # the eigenvalue derivative against a finite difference of λ1, for the apex moving along x
+    P = generic.points.copy()
+    apex = int(np.argmax(P[:, 1]))
+    g = generic.gradient(P, solved)
+    Pp, Pm = P.copy(), P.copy()
+    Pp[apex, 0] += 0.5
+    Pm[apex, 0] -= 0.5
+    assert g[apex, 0] == pytest.approx(generic.lambda1(Pp)[0] - generic.lambda1(Pm)[0], rel=0.02)
+
+
+def test_optimize_reports_parts_that_are_not_bars():
+    import cadquery as cq
+
+    from freecad_cone.model import Assembly, Part, Pose
+    from freecad_cone.rigidity.builders import brep_text
+
+    cube = Part("Cube", "Cube", Pose(), brep=brep_text(cq.Workplane().box(20, 20, 20)))
+    r = analyse_rigidity(Assembly("One", parts={"Cube": cube}), element_size=5.0, modes=1, optimize=True)
+    assert r.optimization["not_bars"][0]["part"] == "Cube"
+    assert "not slender" in r.optimization["not_bars"][0]["reason"]
+    assert r.optimization["error"].startswith("nothing to optimise")

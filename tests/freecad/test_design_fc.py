@@ -34,8 +34,12 @@ def test_run_design_writes_stable_cone_joint_parts():
         res = analyse_stability(after, alpha_deg=5.0)
         assert res.equilibrium is True
         assert all(p.assemblable for n, p in res.parts.items() if not p.grounded)
-        total = sum(p.volume for p in after.parts.values())
-        assert abs(total - 1500.0) < 1e-3 * 1500.0  # FreeCAD's own volume is ~2e-4 off on B-spline faces
+        # FreeCAD's Shape.Volume is 1e-4..1e-3 off on B-spline faces: OCC's adaptive integration on the BREP
+        from freecad_cone.design.solids import volume
+        from freecad_cone.motion.shapes import shape_from_brep
+
+        total = sum(volume(shape_from_brep(p.brep)) for p in after.parts.values())
+        assert abs(total - 1500.0) < 1e-6 * 1500.0
         assert after.grounded  # the grounded part's replacement is grounded
 
         doc.undo()

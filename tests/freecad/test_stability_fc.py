@@ -1,0 +1,124 @@
+"""The "Stability analysis" command (commands/stability_report.py) on real FreeCAD documents.
+
+The command object is the one the workbench registers (loaded as freecad_cone_commands, as
+freecad_cone.fc.gui does); ``Activated`` is what the menu entry calls.
+"""
+
+import importlib
+import json
+
+import FreeCAD as App
+import Part
+import pytest
+
+from freecad_cone.errors import ModelError
+from freecad_cone.fc import build, samples
+from freecad_cone.fc.gui import commands_package
+
+BOX = (20.0, 30.0, 40.0)  # the loose box on the slab: length (x), width (y), height (z)
+
+
+@pytest.fixture
+def command():
+    return importlib.import_module(f"{commands_package().__name__}.stability_report").Command()
+
+
+def _activate(command, doc):
+    App.setActiveDocument(doc.Name)
+    command.Activated()
+
+
+def _box_on_slab(doc):
+    asm = build.new_assembly(doc)
+    slab = build.add_box(asm, "Slab", 100.0, 100.0, 10.0, App.Placement(App.Vector(-50, -50, 0), App.Rotation()))
+    build.add_box(asm, "Box", *BOX, App.Placement(App.Vector(-10, -15, 10), App.Rotation()))
+    build.ground(asm, slab)
+    doc.recompute()
+    return asm
+
+
+def _added(doc, before):
+    return [o for o in doc.Objects if o.Name not in before]
+
+
+def test_box_on_grounded_slab(doc, command):
+    _box_on_slab(doc)
+    before = {o.Name for o in doc.Objects}
+    _activate(command, doc)
+    added = _added(doc, before)
+    assert sorted(o.Name for o in added) == ["StabilityContacts", "StabilityReport"]
+    rep = doc.getObject("StabilityReport")
+    assert rep.Equilibrium is True and rep.Energy == 0.0
+    assert rep.Contacts == 1
+    # frictionless (the command's default): any tilt lets the box slide off
+    assert rep.TiltAngle == 0.0
+    parts = json.loads(rep.Parts)
+    # a planar contact leaves the half-space above it: the largest cone has a 90° half-angle
+    # about +z; the slab comes first in the sequence, nothing holds it: the whole sphere
+    assert parts["Box"]["disassembly_cone_deg"] == pytest.approx(90.0, abs=1e-6)
+    assert parts["Box"]["disassembly_axis"] == pytest.approx([0, 0, 1], abs=1e-6)
+    assert parts["Box"]["assemblable"] and not parts["Box"]["movable"]
+    assert parts["Slab"]["grounded"] and parts["Slab"]["disassembly_cone_deg"] == pytest.approx(180.0)
+    data = json.loads(rep.Json)
+    assert data["equilibrium"] is True and data["contacts"] == 1 and data["energy_force"] == 0.0
+    # the contact polygon is the box's footprint on the slab's top face
+    (wire,) = doc.getObject("StabilityContacts").Shape.Wires
+    assert Part.Face(wire).Area == pytest.approx(BOX[0] * BOX[1], rel=1e-9)
+    bb = wire.BoundBox
+    assert (bb.XMin, bb.XMax, bb.YMin, bb.YMax, bb.ZMin, bb.ZMax) == pytest.approx((-10, 10, -15, 15, 10, 10), abs=1e-6)
+
+
+# samples.leaning_pair: three 10 mm cubes (5 mm deep), each shifted by `offset` along x. The two
+# upper ones stand while the centroid of everything above each contact is over it: the top one
+# needs offset ≤ 5, the upper pair (centroid at 1.5 offset + 5 above the base's right edge at 10)
+# offset ≤ 10/3.
+LIMIT = 10.0 / 3.0
+
+
+@pytest.mark.parametrize("offset", [0.97 * LIMIT, 1.03 * LIMIT])
+def test_leaning_stack(doc, command, offset):
+    samples.leaning_pair(doc, offset=offset)
+    doc.recompute()
+    stable = offset < LIMIT
+    _activate(command, doc)
+    rep = doc.getObject("StabilityReport")
+    assert rep is not None
+    assert rep.Contacts == 2
+    assert rep.Equilibrium is stable
+    data = json.loads(rep.Json)
+    if stable:
+        assert rep.Energy == 0.0
+    else:
+        assert rep.Energy > 0 and data["energy_force"] == pytest.approx(rep.Energy, rel=1e-6)
+    parts = json.loads(rep.Parts)
+    for name in ("c1", "c2"):  # the upper pair topples together about the base's edge
+        assert parts[name]["movable"] is not stable
+        assert parts[name]["disassembly_cone_deg"] == pytest.approx(90.0, abs=1e-6)
+    assert not parts["c0"]["movable"]
+    # each contact is the overlap of two 10 × 5 faces shifted by `offset`
+    wires = doc.getObject("StabilityContacts").Shape.Wires
+    assert sorted(Part.Face(w).Area for w in wires) == pytest.approx([(10.0 - offset) * 5.0] * 2, rel=1e-9)
+
+
+def test_part_without_shape_leaves_the_document_unchanged(doc, command):
+    asm = _box_on_slab(doc)
+    asm.newObject("Part::Feature", "Hollow")  # a part with no solid at all (a null shape)
+    doc.recompute()
+    names = [o.Name for o in doc.Objects]
+    with pytest.raises(ModelError, match="part 'Hollow' has no shape"):
+        command.run(doc, asm)
+    assert [o.Name for o in doc.Objects] == names
+    _activate(command, doc)  # the menu entry: reports the error instead of raising
+    assert [o.Name for o in doc.Objects] == names
+    assert doc.getObject("StabilityReport") is None
+
+
+def test_assembly_without_parts_is_a_clear_error(doc, command):
+    asm = build.new_assembly(doc)
+    doc.recompute()
+    names = [o.Name for o in doc.Objects]
+    try:
+        with pytest.raises(ModelError):
+            command.run(doc, asm)
+    finally:
+        assert [o.Name for o in doc.Objects] == names
