@@ -60,17 +60,11 @@ def previous_eigen(system, modes: int = 4):
     import scipy.linalg as la
     import scipy.sparse as sp
 
+    from freecad_cone.rigidity.analysis import deflation
     from freecad_cone.rigidity.eigen import ritz_shift, smallest_eigenpairs
-    from freecad_cone.rigidity.kinematics import body_twist_basis, zero_modes
 
     t0 = time.perf_counter()
-    zm = zero_modes(system)
-    free = np.flatnonzero(np.repeat(~system.fixed, 3))
-    A = system.stiffness()[free][:, free].tocsr()
-    Phi = body_twist_basis(system, zm.free_bodies, zm.lengths)[free]
-    Zn = Phi @ zm.null if zm.null.shape[1] else np.zeros((len(free), 0))
-    Zq = la.orth(Zn) if Zn.size else Zn
-    nz = zm.null.shape[1]
+    _, free, A, Phi, Zn, Zq, nz = deflation(system)
     plain = smallest_eigenpairs(A, modes, Zq, backend="superlu", estimate=ritz_shift(A, Phi, nz))
     m = np.repeat(system.mass, 3)[free]
     d = 1.0 / np.sqrt(m)

@@ -1,7 +1,8 @@
 """Dense samples of a solid's boundary (OCP), for the realiser's distance-to-boundary constraint (Fig. 14).
 
-2D: the boundary of the section of the solid by the joint's plane, every ``spacing`` along each
-edge. 3D: points on every face on a (u, v) grid of about ``spacing``, kept when inside the face.
+2D: the section of the solid by the joint's plane as ordered loops (every ``spacing`` along each
+edge) with an even–odd inside test, so the distance is signed. 3D: points on every face on a
+(u, v) grid of about ``spacing``, kept when inside the face (unsigned).
 """
 
 from __future__ import annotations
@@ -30,19 +31,6 @@ def _edge_points(edge, spacing: float) -> np.ndarray:
         p = c.Value(float(t))
         out.append((p.X(), p.Y(), p.Z()))
     return np.array(out)
-
-
-def section_boundary(shape, origin, normal, spacing: float) -> np.ndarray:
-    sec = BRepAlgoAPI_Section(shape, gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal))))
-    sec.Build()
-    pts = []
-    exp = TopExp_Explorer(sec.Shape(), TopAbs_EDGE)
-    while exp.More():
-        pts.append(_edge_points(TopoDS.Edge_s(exp.Current()), spacing))
-        exp.Next()
-    if not pts:
-        raise ValueError("the joint's plane does not cut the parts")
-    return np.vstack(pts)
 
 
 def section_loops(shape, origin, normal, spacing: float) -> list[np.ndarray]:

@@ -19,7 +19,6 @@ solids for the parts it changed, with one cone joint per designable contact:
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from collections.abc import Sequence
@@ -325,7 +324,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         joints = []
         from .solids import fuse
 
-        by_index = {c.site.index: c for c in kin.cones}
         for batch in _independent_batches(kin.cones):
             # sites of one batch share no part: their unions, hence their realisations, are independent
             t0 = time.perf_counter()
@@ -374,7 +372,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     half, ax = patch_exact_half_angle(rz.geometry), rz.geometry.u
                 joints.append(JointDesign(site, cone, rz, float(half), np.asarray(ax, float), problems))
         joints.sort(key=lambda j: j.site.index)
-        del by_index
 
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
@@ -467,7 +464,3 @@ def _grown_polygon(site: JointSite, union) -> np.ndarray:
     c = site.centre
     r = diag
     return np.array([c + r * (sx * t1 + sy * t2) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
-
-
-def angle_between(a, b) -> float:
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b))))))

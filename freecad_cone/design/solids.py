@@ -404,18 +404,26 @@ def _safe_name(name: str) -> str:
     return s or "part"
 
 
-def write_step(shapes_by_name: dict, folder) -> dict[str, Path]:
-    """One STEP file per part, in millimetres (model units are mm), named by the (sanitised) name."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    out, used = {}, set()
-    for name, shape in shapes_by_name.items():
+def unique_stems(names, reserved=()) -> list[str]:
+    """File-system-safe, case-insensitively unique file stems for ``names`` (``_2``, ``_3``… on clashes)."""
+    used, out = {r.lower() for r in reserved}, []
+    for name in names:
         base = _safe_name(name)
         stem, k = base, 1
         while stem.lower() in used:
             k += 1
             stem = f"{base}_{k}"
         used.add(stem.lower())
+        out.append(stem)
+    return out
+
+
+def write_step(shapes_by_name: dict, folder) -> dict[str, Path]:
+    """One STEP file per part, in millimetres (model units are mm), named by the (sanitised) name."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = {}
+    for (name, shape), stem in zip(shapes_by_name.items(), unique_stems(list(shapes_by_name))):
         w = STEPControl_Writer()
         Interface_Static.SetCVal_s("write.step.unit", "MM")
         Interface_Static.SetCVal_s("write.step.product.name", name)

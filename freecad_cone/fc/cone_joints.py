@@ -36,6 +36,7 @@ import UtilsAssembly
 from ..model import ModelError
 from .convert import pose_of
 from .reader import find_assembly, grounded_joint_objects, joint_objects, movable_parts, named
+from .reports import _json_default
 from .writer import transaction
 
 GROUP = "ConeJoints"
@@ -183,14 +184,6 @@ def _joint_dicts(result) -> list[dict]:
     return [j.to_dict() if hasattr(j, "to_dict") else dict(j) for j in getattr(result, "joints", [])]
 
 
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 def _group_of(asm):
@@ -440,18 +433,9 @@ def run_design(doc, assembly_name: str | None = None, **options) -> dict:
 
 
 def _step_stems(labels: list[str]) -> list[str]:
-    from ..design.solids import _safe_name
+    from ..design.solids import unique_stems
 
-    used, out = {"assembly"}, []
-    for label in labels:
-        base = _safe_name(label)
-        stem, k = base, 1
-        while stem.lower() in used:
-            k += 1
-            stem = f"{base}_{k}"
-        used.add(stem.lower())
-        out.append(stem)
-    return out
+    return unique_stems(labels, reserved=("assembly",))
 
 
 def _write_assembly_step(shapes: list, names: list[str], path: str) -> None:

@@ -112,14 +112,19 @@ class Solved:
     mass_diag: np.ndarray
 
 
-def solve_system(system: FESystem, modes: int = 4, mass: bool = True, backend: str = "auto") -> Solved:
+def deflation(system: FESystem):
+    """(zero modes, free dofs, K + J on them, body twists Φ, null motions Zn, their orthonormal basis, count)."""
     zm = zero_modes(system)
     free = np.flatnonzero(np.repeat(~system.fixed, 3))
     A = system.stiffness()[free][:, free].tocsr()
     Phi = body_twist_basis(system, zm.free_bodies, zm.lengths)[free]
     Zn = Phi @ zm.null if zm.null.shape[1] else np.zeros((len(free), 0))
     Zq = la.orth(Zn) if Zn.size else Zn
-    nz = zm.null.shape[1]
+    return zm, free, A, Phi, Zn, Zq, zm.null.shape[1]
+
+
+def solve_system(system: FESystem, modes: int = 4, mass: bool = True, backend: str = "auto") -> Solved:
+    zm, free, A, Phi, Zn, Zq, nz = deflation(system)
     largest = max(len(v) for v in system.part_nodes.values())
     if backend == "auto":
         backend = choose_backend(largest)

@@ -32,6 +32,14 @@ from .system import FESystem, _bodies, build_system
 __all__ = ["BarLinkage", "LinkageModel", "optimise_assembly_linkage", "optimise_bar_linkage", "optimise_linkage"]
 
 
+def _lambda1(system):
+    """λ1 (plain problem) and the solved system, for the geometry optimisation's line search."""
+    from .analysis import solve_system
+
+    s = solve_system(system, modes=1, mass=False)
+    return float(s.plain.values[0]), s
+
+
 class LinkageModel:
     """The FE system of a ``linkage_assembly`` as a function of its points (z of each layer kept)."""
 
@@ -82,10 +90,7 @@ class LinkageModel:
                                    bodies=bodies)
 
     def lambda1(self, P):
-        from .analysis import solve_system
-
-        s = solve_system(self.system(P), modes=1, mass=False)
-        return float(s.plain.values[0]), s
+        return _lambda1(self.system(P))
 
     def gradient(self, P, solved, free_vertices, h=1e-3):
         """dλ1/dP (x and y of the free vertices) by uᵀ (d(K+J)/dq) u."""
@@ -352,10 +357,7 @@ class BarLinkage:
                                    bodies=bodies)
 
     def lambda1(self, P):
-        from .analysis import solve_system
-
-        s = solve_system(self.system(P), modes=1, mass=False)
-        return float(s.plain.values[0]), s
+        return _lambda1(self.system(P))
 
     def directions(self, v) -> np.ndarray:
         """Unit directions (rows) in which point v may move."""
