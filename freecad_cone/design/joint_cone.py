@@ -104,7 +104,7 @@ def patch_joint_cone(patch: BicubicPatch, n_samples: int = SAMPLES_3D, ref=None,
     if flat_points is not None and len(flat_points):
         fp = np.atleast_2d(np.asarray(flat_points, float))
         pts = np.vstack([pts, fp])
-        nrm = np.vstack([nrm, np.tile(patch.u, (len(fp), 1))])
+        nrm = np.vstack([nrm, np.tile(patch.plane_normal, (len(fp), 1))])
     rows = generalized_normals(pts, nrm, ref, scale)
     return JointCone(pts, nrm, MotionCone(rows), largest_circular_cone(nrm))
 

@@ -366,10 +366,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     current[a], current[b] = new_a, new_b
                 if planar:
                     half, ax = planar_exact_cone(rz.geometry)
-                else:
-                    from .joint_cone import patch_exact_half_angle
+                else:  # sampled (Theorem 3.2: an upper bound of the exact half-angle), tilted patches too
+                    from .joint_cone import patch_joint_cone
 
-                    half, ax = patch_exact_half_angle(rz.geometry), rz.geometry.u
+                    tc = patch_joint_cone(rz.geometry, n_samples=max(samples_3d, 400)).translational
+                    half, ax = tc.half_angle_deg, (tc.axis if tc.axis is not None else rz.geometry.u)
                 joints.append(JointDesign(site, cone, rz, float(half), np.asarray(ax, float), problems))
         joints.sort(key=lambda j: j.site.index)
 

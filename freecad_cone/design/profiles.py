@@ -301,6 +301,9 @@ class BicubicPatch:
     l1: float
     l2: float
     heights: np.ndarray
+    #: the height direction (default e1 × e2). A tilted one shears the patch — a 3D hook; the
+    #: rectangle's boundary, where the heights vanish, stays in the contact plane
+    direction: np.ndarray | None = None
     poles: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -308,18 +311,26 @@ class BicubicPatch:
         self.e1, self.e2 = _unit(self.e1), _unit(self.e2)
         if abs(self.e1 @ self.e2) > 1e-9:
             raise ValueError("rectangle axes must be orthogonal")
+        self.direction = self.plane_normal if self.direction is None else _unit(self.direction)
+        if self.direction @ self.plane_normal < 0.2:
+            raise ValueError("height direction too close to the contact plane")
         self.heights = np.asarray(self.heights, float).reshape(4, 4)
         M = _bernstein(GRID)
         Mi = np.linalg.inv(M)
         self.poles = Mi @ self.heights @ Mi.T
 
     @classmethod
-    def n_type(cls, origin, e1, e2, l1, l2, h) -> BicubicPatch:
-        return cls(origin, e1, e2, l1, l2, interpolation_heights_n(h))
+    def n_type(cls, origin, e1, e2, l1, l2, h, direction=None) -> BicubicPatch:
+        return cls(origin, e1, e2, l1, l2, interpolation_heights_n(h), direction)
+
+    @property
+    def plane_normal(self) -> np.ndarray:
+        return _cross(self.e1, self.e2)
 
     @property
     def u(self) -> np.ndarray:
-        return np.cross(self.e1, self.e2)
+        """The principal direction: the height direction."""
+        return self.direction
 
     @property
     def h(self) -> float:
@@ -344,7 +355,8 @@ class BicubicPatch:
     def normal(self, s, t) -> np.ndarray:
         """Unit normals from part A (−u side) into part B (+u side)."""
         g = self.gradient(s, t)
-        n = -g[:, :1] * self.e1 - g[:, 1:] * self.e2 + self.u
+        d = self.direction  # (e1 + z_x d) × (e2 + z_y d); for d = e1 × e2 this is N − z_x e1 − z_y e2
+        n = self.plane_normal + g[:, 1:] * _cross(self.e1, d) + g[:, :1] * _cross(d, self.e2)
         return n / np.linalg.norm(n, axis=1, keepdims=True)
 
     def pole_points(self) -> np.ndarray:

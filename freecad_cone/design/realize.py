@@ -333,7 +333,7 @@ class PatchSite:
 
 def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, direction, alpha_deg: float | None,
                   n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9,
-                  wrenches=None) -> Realisation:
+                  wrenches=None, max_tilt_deg: float = 45.0, tilt_grid: int = 3) -> Realisation:
     faces, wr = targets(site_cone, system, wrenches)
     corner, e1, e2, l1, l2 = inscribed_rectangle(ps.polygon, ps.normal)
     span = min(l1, l2)
@@ -348,13 +348,20 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     st = np.linspace(0, 1, m)
     S, T = (g.ravel() for g in np.meshgrid(st, st, indexing="ij"))
 
+    tmax = math.radians(max_tilt_deg)
+
     def evaluate(z):
         evals[0] += 1
         inset, h = float(z[0]), float(z[1])
-        if not (0 <= inset < 0.45) or abs(h) > hmax + 1e-12:
+        t1, t2 = (float(z[2]), float(z[3])) if len(z) > 2 else (0.0, 0.0)
+        if not (0 <= inset < 0.45) or abs(h) > hmax + 1e-12 or max(abs(t1), abs(t2)) > tmax:
             return math.inf, None
         o = corner + inset * (l1 * e1 + l2 * e2)
-        patch = BicubicPatch.n_type(o, e1, e2, (1 - 2 * inset) * l1, (1 - 2 * inset) * l2, h)
+        d = ps.normal + math.tan(t1) * e1 + math.tan(t2) * e2  # tilted principal direction: a 3D hook
+        try:
+            patch = BicubicPatch.n_type(o, e1, e2, (1 - 2 * inset) * l1, (1 - 2 * inset) * l2, h, d)
+        except ValueError:
+            return math.inf, None
         pts, nrm = patch.point(S, T), patch.normal(S, T)
         viol = 0.0
         d = ps.boundary(pts)
@@ -366,16 +373,25 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         dist = objective(rows, faces, wr)
         return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
-    cands = [(i, h) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12]
+    tilts = [0.0] if tilt_grid <= 1 else list(np.linspace(-tmax, tmax, tilt_grid))
+    cands = [(i, h, a, b) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12
+             for a in tilts for b in tilts]
     if not cands:
         raise ValueError("contact too thin for a patch joint")
-    vals = sorted(((evaluate(np.array(c))[0], np.array(c)) for c in cands), key=lambda r: r[0])
-    best_v, best_z = vals[0]
-    res = minimize(lambda y: evaluate(y)[0], best_z, method="Nelder-Mead",
-                   options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 200})
-    z = res.x if res.fun <= best_v else best_z
-    v, (patch, pts, nrm, rows, dist, viol) = evaluate(z)
-    params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2)}
+    scored = [(evaluate(np.array(c)), np.array(c)) for c in cands]
+    scored.sort(key=lambda r: _rank(r[0][0], r[0][1]))
+    (best_v, _), best_z = scored[0]
+    scale = np.array([1.0, max(hmax, 1e-9), tmax, tmax])
+    res = minimize(lambda y: evaluate(y * scale)[0], best_z / scale, method="Nelder-Mead",
+                   options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 300})
+    z = res.x * scale if res.fun <= best_v else best_z
+    v, info = evaluate(z)
+    if info is None or _rank(v, info) > _rank(best_v, scored[0][0][1]):
+        z = best_z
+        v, info = evaluate(z)
+    patch, pts, nrm, rows, dist, viol = info
+    params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2),
+              "tilt1_deg": math.degrees(float(z[2])), "tilt2_deg": math.degrees(float(z[3]))}
     rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm, rows,
                      evals[0])
     if viol > FEASIBLE_VIOLATION:

@@ -223,7 +223,7 @@ def patch_joint_shell(patch: BicubicPatch, outer_polygon, tol: float = 1e-7):
         mk.Close()
         return mk.Wire()
 
-    u = patch.u
+    u = patch.plane_normal
     o = patch.origin
     plane = Geom_Plane(gp_Ax3(gp_Pnt(*o), gp_Dir(*u), gp_Dir(*patch.e1)))
     outer = poly(outer_polygon)

@@ -133,3 +133,22 @@ def test_inscribed_rectangle():
     assert all(p[0] >= -1e-9 and p[1] >= -1e-9 and p[0] + p[1] <= 4 + 1e-6 for p in corners)
     c2, _, _, m1, m2 = inset_rectangle(c, e1, e2, l1, l2, 0.25)
     assert (m1, m2) == pytest.approx((l1 - 0.5, l2 - 0.5))
+
+
+def test_tilted_patch_normals_are_exact_and_its_boundary_stays_in_the_plane():
+    """A sheared (tilted-u) n-type patch: normals equal the cross product of finite-difference
+    tangents, and the rectangle's boundary is still in the contact plane (heights vanish there)."""
+    d = np.array([0.4, -0.3, 1.0])
+    p = BicubicPatch.n_type([0, 0, 0], [1, 0, 0], [0, 1, 0], 20.0, 10.0, 3.0, d)
+    assert np.allclose(p.u, d / np.linalg.norm(d))
+    for s, t in ((0.3, 0.6), (0.5, 0.5), (0.8, 0.1)):
+        h = 1e-6
+        ds = (p.point(s + h, t) - p.point(s - h, t))[0] / (2 * h)
+        dt = (p.point(s, t + h) - p.point(s, t - h))[0] / (2 * h)
+        n = np.cross(ds, dt)
+        assert np.linalg.norm(n / np.linalg.norm(n) - p.normal(s, t)[0]) < 1e-8
+    edge = np.linspace(0, 1, 7)
+    assert np.allclose(p.point(edge, np.zeros(7))[:, 2], 0.0, atol=1e-12)
+    assert np.allclose(p.point(np.ones(7), edge)[:, 2], 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="too close to the contact plane"):
+        BicubicPatch.n_type([0, 0, 0], [1, 0, 0], [0, 1, 0], 20.0, 10.0, 3.0, [1.0, 0.0, 0.1])
