@@ -141,3 +141,32 @@ def test_stability_and_rigidity_reports(example):
     assert len(example.getObject("RigidityMotion").Shape.Solids) == 3  # one arrow per moving part
     deformed = example.getObject("RigidityDeformed")
     assert deformed is not None and deformed.Mesh.CountFacets > 100
+
+
+def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
+    """Cone_Design from the menu on a leaning stack that topples: one undo step adds the ConeJoints
+    group, the new solids are shown and the originals hidden, and the document then stands."""
+    from freecad_cone.fc import samples
+    from freecad_cone.fc.reader import read_assembly
+    from freecad_cone.motion import analyse_stability
+
+    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
+    doc = App.newDocument("design_gui")
+    try:
+        doc.UndoMode = 1
+        doc.openTransaction("build")
+        samples.leaning_pair(doc)
+        doc.commitTransaction()
+        doc.recompute()
+        App.setActiveDocument(doc.Name)
+        Gui.runCommand("Cone_Design")
+        QtWidgets.QApplication.processEvents()
+        group = next((o for o in doc.Objects if o.Label.startswith("ConeJoints")), None)
+        assert group is not None, _report_text()[-2000:]
+        assert len(group.Group) == 3
+        assert all(f.ViewObject.Visibility and not f.SourcePart.ViewObject.Visibility for f in group.Group)
+        assert "equilibrium after: True" in _report_text()
+        assert analyse_stability(read_assembly(doc, "Assembly", with_brep=True), alpha_deg=5.0).equilibrium
+        assert any("cone" in n.lower() or "design" in n.lower() for n in doc.UndoNames), doc.UndoNames
+    finally:
+        App.closeDocument(doc.Name)
