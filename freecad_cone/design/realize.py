@@ -42,6 +42,7 @@ MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
+NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
 GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
 FACE_WEIGHT = 1e-2
@@ -295,7 +296,7 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
     for val, z in best[:refine]:
         scale = np.array([tilt_max] + [span] * (len(z) - 1))
         res = minimize(lambda y, sc=scale: evaluate(kind, y * sc)[0], z / scale, method="Nelder-Mead",
-                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 250})
+                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": NM_MAXITER})
         zz = res.x * scale
         v, info = evaluate(kind, zz)
         if info is None or v > val:

@@ -282,6 +282,25 @@ def _as_one(solids):
     return comp
 
 
+def _inside(shape, point, tol: float = 1e-7) -> bool:
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.TopAbs import TopAbs_IN
+
+    return BRepClass3d_SolidClassifier(shape, gp_Pnt(*map(float, point)), tol).State() == TopAbs_IN
+
+
+def _side_of(piece, shape_a, shape_b) -> str:
+    """Which original a piece of the split union belongs to: the one holding the piece's centroid
+    when that is inside the piece and one original only (a point test instead of a Boolean common,
+    ~100× cheaper); otherwise the one it overlaps most (the piece lies in A ∪ B, A and B disjoint)."""
+    c = centroid(piece)
+    if _inside(piece, c):
+        in_a, in_b = _inside(shape_a, c), _inside(shape_b, c)
+        if in_a != in_b:
+            return "a" if in_a else "b"
+    return "a" if common_volume(piece, shape_a) >= 0.5 * volume(piece) else "b"
+
+
 def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0) -> SplitResult:
     """Split A ∪ B by ``tool``; each resulting solid goes to the original it overlaps most."""
     union = fuse(shape_a, shape_b)
@@ -290,8 +309,8 @@ def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0) -> SplitResult:
         raise RuntimeError("splitter failed")
     side_a, side_b, notes = [], [], []
     for s in sub_shapes(pieces, TopAbs_SOLID):
-        va = common_volume(s, shape_a)  # the piece lies in A ∪ B, A and B disjoint: its rest is in B
-        (side_a if va >= 0.5 * volume(s) else side_b).append(s)
+        side = _side_of(s, shape_a, shape_b)
+        (side_a if side == "a" else side_b).append(s)
     if len(side_a) != 1 or len(side_b) != 1:
         notes.append(f"split gave {len(side_a)} piece(s) for A and {len(side_b)} for B (expected 1 each)")
     return SplitResult(_as_one(side_a), _as_one(side_b), union, tool, len(side_a), len(side_b), notes)
