@@ -324,6 +324,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         joints = []
         from .solids import fuse
 
+        towards_earlier = {}
+        for c in kin.cones:
+            towards_earlier[c.site.part_b] = towards_earlier.get(c.site.part_b, 0) + 1
+        for c, _ in report.kept:
+            towards_earlier[c.part_b] = towards_earlier.get(c.part_b, 0) + 1
+        lone = {n for n, k in towards_earlier.items() if k == 1}
+
         for batch in _independent_batches(kin.cones):
             # sites of one batch share no part: their unions, hence their realisations, are independent
             t0 = time.perf_counter()
@@ -337,7 +344,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 else:
                     ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
                 opts = ({"kinds": kinds, "n_samples": samples_2d} if planar else {"n_samples": samples_3d})
-                jobs.append((planar, cone, ps, _frame(system), kin.directions.get(b), alpha_deg,
+                # a part held by this joint alone may come out along the joint's own u, whatever
+                # the kinematic design's direction (its box model cannot tell which way a hook opens)
+                direction = None if b in lone else kin.directions.get(b)
+                jobs.append((planar, cone, ps, _frame(system), direction, alpha_deg,
                              kin.wrenches.get(site.index), opts, union))
             realised = _realise_all(jobs, workers)
             times["realization"] += time.perf_counter() - t0

@@ -239,11 +239,13 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         if np.any(inner):
             d = ps.boundary(pts[inner])
             viol += float(np.sum(np.clip(margin - d, 0, None) ** 2)) / span ** 2
-        if e is not None:
-            viol += float(np.sum(np.clip(sin_a - nrm @ e, 0, None) ** 2))
+        ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
+        if alpha_deg is not None:
+            viol += float(np.sum(np.clip(sin_a - nrm @ ee, 0, None) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
         dist = objective(rows, faces, wr)
-        return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, prof.frame.ey), (prof, pts, nrm, rows, dist, viol)
+        score = dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
+        return score, (prof, pts, nrm, rows, dist, viol)
 
     tilt_max = math.radians(max_tilt_deg)
     hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
@@ -368,11 +370,12 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         d = ps.boundary(pts)
         inner = (S > 0) & (S < 1) & (T > 0) & (T < 1)
         viol += float(np.sum(np.clip(margin - d[inner], 0, None) ** 2)) / span ** 2
-        if e is not None:
-            viol += float(np.sum(np.clip(sin_a - nrm @ e, 0, None) ** 2))
+        ee = patch.u if e is None else e
+        if alpha_deg is not None:
+            viol += float(np.sum(np.clip(sin_a - nrm @ ee, 0, None) ** 2))
         rows = np.vstack([generalized_normals(pts, nrm, system.ref, system.scale), flat_rows])
         dist = objective(rows, faces, wr)
-        return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, e, ps.normal), (patch, pts, nrm, rows, dist, viol)
+        return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
     tilts = [0.0] if tilt_grid <= 1 else list(np.linspace(-tmax, tmax, tilt_grid))
     cands = [(i, h, a, b) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12

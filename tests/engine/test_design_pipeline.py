@@ -203,3 +203,19 @@ def test_ten_part_stack_is_designed_into_equilibrium():
     after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
     assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
     assert all(is_valid(s) for s in after.values())
+
+
+def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
+    """3D: a box overhanging its support diagonally (centroid outside the support) topples; a deep
+    patch joint (a peg whose walls resist the toppling) holds it and it still comes out upwards."""
+    from freecad_cone.motion.samples import box
+
+    shapes = [("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))]
+    r = design_assembly(shapes=shapes, grounded=["g"], alpha_deg=ALPHA)
+    assert not r.planar and not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    cone = r.disassembly_after["a"]
+    assert ALPHA <= cone["half_angle_deg"] < 45.0 and cone["axis"][2] > 0.9
+    v0 = sum(volume(s.wrapped) for _, s in shapes)
+    assert abs(sum(volume(s) for s in r.parts.values()) - v0) <= 1e-6 * v0
+    assert common_volume(r.parts["g"], r.parts["a"]) < 1e-9 * v0
