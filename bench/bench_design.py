@@ -30,22 +30,35 @@ def cases(quick: bool):
     for t in (10, 20, 30):
         yield f"leaning tower {t}", DS.leaning_tower(6, t), "base", 5.0
     yield "stack", DS.stack(), "base", None
+    yield "3D block on a 10° slope", "slope", "slab", 5.0
+    yield "3D diagonal overhang", "diagonal", "g", 5.0
+
+
+def shapes_of(polys):
+    from freecad_cone.motion.samples import box, rotated
+
+    if polys == "slope":
+        return [("slab", rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)),
+                ("block", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))]
+    if polys == "diagonal":
+        return [("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))]
+    return prisms_from_polygons(polys, 10.0)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
-    print(f"{'case':18s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
+    print(f"{'case':24s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
           f"{'mean cone':>9s} {'kin s':>6s} {'real s':>6s} {'solid s':>7s} {'verif s':>7s} {'total s':>7s} "
           f"{'paper s':>7s} {'target s':>8s}")
     for name, polys, ground, alpha in cases(args.quick):
-        r = design_assembly(shapes=prisms_from_polygons(polys, 10.0), grounded=[ground], alpha_deg=alpha)
+        r = design_assembly(shapes=shapes_of(polys), grounded=[ground], alpha_deg=alpha)
         cones = [j.half_angle_deg for j in r.joints]
         t = r.time_s
         paper = PAPER_MIN.get(name)
         ps = f"{paper * 60:7.1f} {paper * 12:8.1f}" if paper else f"{'-':>7s} {'-':>8s}"
-        print(f"{name:18s} {len(r.joints):6d} {str(r.equilibrium_before):>9s} {str(r.equilibrium_after):>8s} "
+        print(f"{name:24s} {len(r.joints):6d} {str(r.equilibrium_before):>9s} {str(r.equilibrium_after):>8s} "
               f"{str(r.assemblable_after):>8s} {min(cones):8.1f} {statistics.mean(cones):9.1f} {t['kinematic']:6.2f} "
               f"{t['realization']:6.2f} {t['solids']:7.2f} {t['verification']:7.2f} {t['total']:7.2f} {ps}",
               flush=True)
