@@ -64,3 +64,21 @@ def test_output_folder_outside_the_shared_ones_is_written_on_the_host():
         assert sorted(os.listdir(out)) == ["Coupler.step", "Crank.step", "Ground.step", "Rocker.step", "assembly.step"]
     finally:
         shutil.rmtree(base, ignore_errors=True)
+
+
+def test_design_out_then_export_step(leaning, tmp_path):
+    """The user's chain: design into a new document, then one STEP file per new part."""
+    out = tmp_path / "designed.FCStd"
+    r = subprocess.run([BIN, "design", str(leaning), "--out", str(out), "--json"], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["saved"] == str(out) and len(d["document"]["parts"]) == 3
+    r = subprocess.run([BIN, "export-step", str(out), str(tmp_path / "step"), "--json"], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    e = json.loads(r.stdout)
+    assert set(e["files"]) == {"c0 (cone)", "c1 (cone)", "c2 (cone)"} and e["assembly"].endswith("assembly.step")
+    assert len(e["pairs"]) == 2 and all(p["overlap_volume"] < 1e-6 for p in e["pairs"])
+    total = sum(f["volume"] for f in e["files"].values())
+    assert abs(total - 1500.0) <= 1e-6 * 1500.0 and abs(e["assembly_volume"] - total) <= 1e-6 * total
