@@ -32,7 +32,7 @@ from ..motion import shapes as S
 from ..motion.analysis import assemblability, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
-from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_assembly, from_shapes, parse_density
+from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density
 from .boundary import PlanarRegion, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
 from .kinematic import ROBUST_TILT_DEG, KinematicDesign, KinematicResult, SiteCone, load_cases, tilted_gravities
@@ -265,13 +265,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         grounded = list(model.grounded)
         dens = {p.name: density if density is not None else
                 (parse_density(p.material.get("Density")) or DEFAULT_DENSITY) for p in model.parts.values()}
-        structure = from_assembly(model, density=density)
     elif shapes is not None:
         named = [(n, getattr(s, "wrapped", s)) for n, s in shapes]
         dens = density if density is not None else DEFAULT_DENSITY
-        structure = from_shapes(named, grounded, dens)
     else:
         raise TypeError("design_assembly needs a model or shapes")
+    # OCC's volumes and centroids throughout (FreeCAD's Shape.Volume is ~1e-4 off on B-spline faces)
+    structure = from_shapes(named, grounded, dens)
     original = dict(named)
     names = [n for n, _ in named]
     seq = list(sequence) if sequence is not None else [n for n in names if n in set(grounded)] + \
