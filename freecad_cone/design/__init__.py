@@ -10,7 +10,8 @@ OCC solids. Never imports FreeCAD.
 * :mod:`.pipeline` — ``design_assembly``: the whole loop, with verdicts on the realised solids;
 * :mod:`.solids` — exact B-spline joint faces, splitting two parts' union, checks, STEP (OCP);
   :mod:`.clearance` — insetting one side of a joint for fabrication.
-  The last three are not imported here (casadi and OCP are slow to import): import them directly.
+  Only :mod:`.profiles` and :mod:`.joint_cone` are imported here (casadi and OCP are slow to
+  import): import the others directly.
   Note: :mod:`.profiles` is pure numpy/scipy, but :mod:`.joint_cone` imports
   :mod:`freecad_cone.motion`, whose package imports OCP.
 """
