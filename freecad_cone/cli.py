@@ -187,7 +187,8 @@ def cmd_design(args, out) -> int:
     doc, model = _load(args.file, args.assembly, with_brep=True)
     result = design_assembly(
         model, alpha_deg=args.alpha, joint_type=args.joint_type, sequence=_names(args.sequence, model, "--sequence"),
-        lateral_deg=args.lateral, support_free=args.support_free, max_iterations=args.iterations)
+        lateral_deg=args.lateral, support_free=args.support_free, max_iterations=args.iterations,
+        min_radius=args.min_radius)
     d = result.to_dict()
     if args.step_dir:
         from .design.solids import write_step
@@ -334,6 +335,8 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
     ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
+    ds.add_argument("--min-radius", type=float, default=0.0, metavar="MM",
+                    help="smallest bend radius of a 2D joint (tool radius; keep it above a later --clearance)")
     ds.add_argument("--out", metavar="OUT.FCStd", help="save the document with the ConeJoints group here")
     ds.add_argument("--step-dir", metavar="DIR", help="write one STEP file per part here")
     ds.add_argument("--json", action="store_true")

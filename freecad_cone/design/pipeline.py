@@ -253,9 +253,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     lateral_deg: float | None = None, support_free: bool = False, gravity=(0.0, 0.0, -1.0),
                     density: float | None = None, max_iterations: int = MAX_ITERATIONS,
                     robust_tilt_deg: float = ROBUST_TILT_DEG, samples_2d: int = SAMPLES_2D,
-                    samples_3d: int = SAMPLES_3D, workers: int | None = None) -> DesignResult:
+                    samples_3d: int = SAMPLES_3D, workers: int | None = None,
+                    min_radius: float = 0.0) -> DesignResult:
     """Design cone joints for the assembly (module docstring). Either ``model`` (parts need BREP)
-    or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names."""
+    or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names.
+
+    ``min_radius`` (mm, 2D joints): the smallest radius of curvature allowed — the end mill's, and
+    an upper bound for a fit clearance applied later (``export-step --clearance``)."""
     t_start = time.perf_counter()
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
@@ -343,7 +347,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     ps = _planar_site(site, union, axis, spacing, current[a], current[b])
                 else:
                     ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
-                opts = ({"kinds": kinds, "n_samples": samples_2d} if planar else {"n_samples": samples_3d})
+                opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
+                        else {"n_samples": samples_3d})
                 # a part held by this joint alone may come out along the joint's own u, whatever
                 # the kinematic design's direction (its box model cannot tell which way a hook opens)
                 direction = None if b in lone else kin.directions.get(b)

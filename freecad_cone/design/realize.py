@@ -42,6 +42,11 @@ MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
+#: default smallest radius of curvature of a 2D joint (mm; 0: none), capped at MAX_RADIUS_FRACTION
+#: of the contact. With r > 0 an end mill of radius r fits every bend, and insetting the joint by a
+#: fit clearance below r stays valid (narrow deep joints otherwise self-intersect when offset)
+MIN_RADIUS = 0.0
+MAX_RADIUS_FRACTION = 0.05
 NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
 GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
@@ -205,11 +210,12 @@ def objective(rows, faces, wrenches) -> float:
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
-                   refine: int = 2, wrenches=None) -> Realisation:
+                   refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS) -> Realisation:
     faces, wr = targets(site_cone, system, wrenches)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
     margin = MARGIN_FRACTION * span if margin is None else margin
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
+    radius = min(min_radius, MAX_RADIUS_FRACTION * span)
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
     e = None if direction is None else np.asarray(direction, float)
     evals = [0]
@@ -235,6 +241,10 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         c = abs(math.cos(tilt))
         viol += (max(0.0, hi * c - (ps.depth_b - margin)) ** 2
                  + max(0.0, -lo * c - (ps.depth_a - margin)) ** 2) / span ** 2
+        # a milling tool (or a clearance offset) of radius r must fit every concave bend: |κ| ≤ 1/r
+        if radius > 0:
+            kappa = np.abs(prof.curvature_term(xs)) / (1.0 + prof.slope(xs) ** 2) ** 1.5
+            viol += float(np.sum(np.clip(kappa * radius - 1.0, 0, None) ** 2)) / len(xs)
         inner = (xs > ctrl[1]) & (xs < ctrl[-2])
         if np.any(inner):
             d = ps.boundary(pts[inner])

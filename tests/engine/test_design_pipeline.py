@@ -219,3 +219,21 @@ def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
     v0 = sum(volume(s.wrapped) for _, s in shapes)
     assert abs(sum(volume(s) for s in r.parts.values()) - v0) <= 1e-6 * v0
     assert common_volume(r.parts["g"], r.parts["a"]) < 1e-9 * v0
+
+
+def test_min_radius_lets_a_fit_clearance_be_applied():
+    """Narrow deep joints self-intersect when offset; with a minimum bend radius above the gap,
+    insetting every joint by a 0.1 mm fit clearance gives valid solids exactly 0.1 mm apart."""
+    from freecad_cone.design.clearance import inset
+
+    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.45, 10.0), 5.0)
+    r = design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, min_radius=0.15)
+    assert r.equilibrium_after and r.assemblable_after
+    for j in r.joints:
+        prof = j.realisation.geometry
+        xs = np.linspace(0, prof.a, 400)
+        kappa = np.abs(prof.curvature_term(xs)) / (1 + prof.slope(xs) ** 2) ** 1.5
+        assert kappa.max() <= 1.1 / 0.15  # the bound is imposed at the 50 realisation samples
+        c = inset(r.parts[j.site.part_a], r.parts[j.site.part_b], 0.1).check
+        assert c.ok, c.problems
+        assert abs(c.distance - 0.1) < 1e-3
