@@ -129,3 +129,14 @@ def leaning_pair(doc, name: str = "Assembly", offset: float = 6.0):
                            App.Placement(App.Vector(k * offset, 0, 10.0 * k), App.Rotation())) for k in range(3)]
     build.ground(asm, boxes[0])
     return asm
+
+
+def leaning_pair_document(name: str = "leaning"):
+    """A new document holding :func:`leaning_pair`, built in one committed transaction with undo on,
+    so that a test can undo what a command does afterwards back to exactly this state."""
+    doc = App.newDocument(name)
+    doc.UndoMode = 1
+    doc.openTransaction("build")
+    leaning_pair(doc)
+    doc.commitTransaction()
+    return doc

@@ -9,12 +9,8 @@ from freecad_cone.motion import analyse_stability
 
 
 def test_run_design_writes_stable_cone_joint_parts():
-    doc = App.newDocument("design_fc")
+    doc = samples.leaning_pair_document("design_fc")
     try:
-        doc.UndoMode = 1
-        doc.openTransaction("build")
-        samples.leaning_pair(doc)
-        doc.commitTransaction()
         before = read_assembly(doc, "Assembly", with_brep=True)
         assert analyse_stability(before, alpha_deg=5.0).equilibrium is False
         count = len(doc.Objects)

@@ -151,12 +151,8 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
     from freecad_cone.motion import analyse_stability
 
     os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
-    doc = App.newDocument("design_gui")
+    doc = samples.leaning_pair_document("design_gui")
     try:
-        doc.UndoMode = 1
-        doc.openTransaction("build")
-        samples.leaning_pair(doc)
-        doc.commitTransaction()
         doc.recompute()
         App.setActiveDocument(doc.Name)
         Gui.runCommand("Cone_Design")
