@@ -19,38 +19,23 @@ fc_available() {
     fc_native_ok || [ -f "$FREECAD_CONE_ROOT/.stamp-pip" ]
 }
 
-fc_is_mounted() { mountpoint -q "$1" 2>/dev/null; }
-
-# Bind a host directory at the same path inside the root, unless an ancestor already is.
-fc_bind() {
-    local dir
-    dir=$(readlink -f "$1" 2>/dev/null) || return 0
-    [ -d "$dir" ] || return 0
-    case "$dir" in "$FREECAD_CONE_ROOT"|"$FREECAD_CONE_ROOT"/*) return 0 ;; esac
-    local probe=$dir
-    while [ -n "$probe" ] && [ "$probe" != "/" ]; do
-        fc_is_mounted "$FREECAD_CONE_ROOT$probe" && return 0
-        probe=$(dirname "$probe")
-    done
-    mkdir -p "$FREECAD_CONE_ROOT$dir"
-    mount --bind "$dir" "$FREECAD_CONE_ROOT$dir"
-}
-
-fc_mount_all() {
-    local r=$FREECAD_CONE_ROOT
-    fc_is_mounted "$r/proc" || mount -t proc proc "$r/proc"
-    fc_is_mounted "$r/sys" || mount --bind /sys "$r/sys"
-    fc_is_mounted "$r/dev" || mount --bind /dev "$r/dev"
-    fc_is_mounted "$r/dev/pts" || mount --bind /dev/pts "$r/dev/pts" 2>/dev/null || true
-    fc_bind /tmp
-}
-
+# Mounts that older versions of these tools left on the host (a bind of a since-deleted clone
+# would hide the new one). Cheap when there are none.
 fc_umount_all() {
     local r=$FREECAD_CONE_ROOT
     [ -d "$r" ] || return 0
     # deepest first
     awk -v r="$r" '$2 == r || index($2, r "/") == 1 {print $2}' /proc/mounts | sort -r |
         while read -r m; do umount -l "$m" 2>/dev/null || true; done
+}
+
+# fc_chroot DIR... -- CMD...: run CMD in the root, in a private mount namespace where /proc,
+# /sys, /dev and each DIR are bound at their own paths. Nothing is mounted on the host, so no
+# bind can outlive its run or point at a deleted folder.
+FC_TOOLS=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+fc_chroot() {
+    fc_umount_all
+    unshare --mount --propagation private "$FC_TOOLS/fc-enter" "$FREECAD_CONE_ROOT" "$@"
 }
 
 # fc_run CMD ARGS...: run CMD (freecadcmd, freecad, python3, xvfb-run ...) with FreeCAD's
@@ -65,18 +50,17 @@ fc_run() {
         echo "freecad-cone: FreeCAD 1.0 is not provisioned; run 'make provision' (or tools/provision-freecad.sh)" >&2
         return 2
     fi
-    fc_mount_all
-    fc_bind "$PWD"
+    local -a share=(/tmp "$PWD")
     local IFS_save=$IFS d a
     IFS=:
-    for d in ${FC_SHARE:-}; do fc_bind "$d"; done
+    for d in ${FC_SHARE:-}; do share+=("$d"); done
     IFS=$IFS_save
     for a in "$@"; do
         case "$a" in
             --*=*) a=${a#*=} ;;
         esac
         case "$a" in
-            /*) fc_bind "$(dirname "$a")" ;;
+            /*) share+=("$(dirname "$a")") ;;
         esac
     done
     mkdir -p "$FREECAD_CONE_ROOT$FREECAD_CONE_HOME"
@@ -87,7 +71,7 @@ fc_run() {
             FREECAD_CONE_*|FC_*|PYTHONPATH|PYTEST_ADDOPTS|QT_QPA_PLATFORM) pass+=("$name=${!name}") ;;
         esac
     done
-    chroot "$FREECAD_CONE_ROOT" /usr/bin/env -i \
+    fc_chroot "${share[@]}" -- /usr/bin/env -i \
         HOME="$FREECAD_CONE_HOME" PATH=/usr/local/bin:/usr/bin:/bin \
         LANG=C.UTF-8 LC_ALL=C.UTF-8 TERM="${TERM:-dumb}" "${pass[@]}" \
         /bin/sh -c 'cd "$0" 2>/dev/null || cd /; exec "$@"' "$PWD" "$@"

@@ -6,7 +6,8 @@
 #    FreeCAD 1.0, numpy/scipy/networkx/pytest from Debian, osqp and cadquery from PyPI, and
 #    Xvfb. Location: $FREECAD_CONE_ROOT (default ~/.cache/freecad-cone/trixie).
 #
-# Idempotent: each stage leaves a stamp file, and a second run only re-checks the mounts.
+# Idempotent: each stage leaves a stamp file. Nothing stays mounted on the host: every run in
+# the root gets its own mount namespace (tools/fc-enter).
 # Prints the mode ("native" or "chroot:<root>") on its last line.
 set -euo pipefail
 
@@ -42,7 +43,7 @@ if [ ! -f "$root/.stamp-debootstrap" ]; then
     touch "$root/.stamp-debootstrap"
 fi
 
-fc_mount_all
+fc_umount_all
 cp /etc/ssl/certs/ca-certificates.crt "$root/etc/ssl/certs/ca-certificates.crt" 2>/dev/null \
     || { mkdir -p "$root/etc/ssl/certs"; cp /etc/ssl/certs/ca-certificates.crt "$root/etc/ssl/certs/"; }
 cp /etc/resolv.conf "$root/etc/resolv.conf" 2>/dev/null || true
@@ -53,7 +54,7 @@ apt_pkgs="freecad-python3 python3-numpy python3-scipy python3-networkx python3-p
 apt_stamp="$root/.stamp-apt-$(echo $apt_pkgs | sha256sum | cut -c1-12)"
 if [ ! -f "$apt_stamp" ]; then
     log "apt-get install FreeCAD 1.0 and Python packages in the root"
-    chroot "$root" /usr/bin/env DEBIAN_FRONTEND=noninteractive bash -c \
+    fc_chroot -- /usr/bin/env DEBIAN_FRONTEND=noninteractive bash -c \
         "apt-get update -qq && apt-get install -y -qq --no-install-recommends $(echo $apt_pkgs)" \
         >"$(dirname "$root")/apt.log" 2>&1 || { tail -30 "$(dirname "$root")/apt.log" >&2; exit 1; }
     cp /etc/ssl/certs/ca-certificates.crt "$root/etc/ssl/certs/ca-certificates.crt"
@@ -64,12 +65,12 @@ pip_pkgs="osqp cadquery gmsh threadpoolctl"
 pip_stamp="$root/.stamp-pip-$(echo "$pip_pkgs" | sha256sum | cut -c1-12)"
 if [ ! -f "$pip_stamp" ]; then
     log "pip install $pip_pkgs in the root"
-    chroot "$root" /usr/bin/env PIP_CERT=/etc/ssl/certs/ca-certificates.crt \
+    fc_chroot -- /usr/bin/env PIP_CERT=/etc/ssl/certs/ca-certificates.crt \
         pip install -q --break-system-packages $pip_pkgs \
         >"$(dirname "$root")/pip.log" 2>&1 || { tail -30 "$(dirname "$root")/pip.log" >&2; exit 1; }
     touch "$pip_stamp" "$root/.stamp-pip"
 fi
 
-version=$(chroot "$root" /usr/bin/freecadcmd --version 2>/dev/null | head -1 || true)
+version=$(fc_chroot -- /usr/bin/freecadcmd --version 2>/dev/null | head -1 || true)
 log "FreeCAD in root: $version"
 echo "chroot:$root"
