@@ -1,6 +1,7 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
-    python bench/bench_design.py [--quick]      (engine venv; ~3 min, --quick ~30 s)
+    python bench/bench_design.py [--quick] [--sphere]   (engine venv; ~3 min, --quick ~30 s;
+                                                         --sphere adds Fig. 16c, ~5 min)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
@@ -20,11 +21,14 @@ from freecad_cone.design import samples as DS  # noqa: E402
 from freecad_cone.design.pipeline import design_assembly  # noqa: E402
 from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_polygons  # noqa: E402
 
-PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04}
+PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04,
+             "sphere, key +z": 2.98}
 
 
-def cases(quick: bool):
+def cases(quick: bool, sphere: bool = False):
     yield "leaning pair", leaning_stack_polygons(2, 0.6, 10.0), "c0", 5.0
+    if sphere:
+        yield "sphere, key +z", "sphere", None, 3.0
     if quick:
         return
     for t in (10, 20, 30):
@@ -40,6 +44,8 @@ def shapes_of(polys):
     if polys == "slope":
         return [("slab", rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)),
                 ("block", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))]
+    if polys == "sphere":
+        return DS.sphere_pieces(30.0)
     if polys == "diagonal":
         return [("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))]
     return prisms_from_polygons(polys, 10.0)
@@ -48,12 +54,17 @@ def shapes_of(polys):
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--sphere", action="store_true", help="also the 6-part sphere, single-key interlocking")
     args = ap.parse_args()
     print(f"{'case':24s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
           f"{'mean cone':>9s} {'kin s':>6s} {'real s':>6s} {'solid s':>7s} {'verif s':>7s} {'total s':>7s} "
           f"{'paper s':>7s} {'target s':>8s}")
-    for name, polys, ground, alpha in cases(args.quick):
-        r = design_assembly(shapes=shapes_of(polys), grounded=[ground], alpha_deg=alpha)
+    for name, polys, ground, alpha in cases(args.quick, args.sphere):
+        if polys == "sphere":  # the goal is interlocking: "eq after" is then is_interlocking's verdict
+            r = design_assembly(shapes=shapes_of(polys), alpha_deg=alpha, key="+z", max_iterations=2)
+            r.equilibrium_before, r.equilibrium_after = r.goals_before["interlocking"], r.goals_after["interlocking"]
+        else:
+            r = design_assembly(shapes=shapes_of(polys), grounded=[ground], alpha_deg=alpha)
         cones = [j.half_angle_deg for j in r.joints]
         t = r.time_s
         paper = PAPER_MIN.get(name)

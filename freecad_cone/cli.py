@@ -188,7 +188,7 @@ def cmd_design(args, out) -> int:
     result = design_assembly(
         model, alpha_deg=args.alpha, joint_type=args.joint_type, sequence=_names(args.sequence, model, "--sequence"),
         lateral_deg=args.lateral, support_free=args.support_free, max_iterations=args.iterations,
-        min_radius=args.min_radius)
+        min_radius=args.min_radius, key=(_names(args.key, model, "--key") or [None])[0])
     d = result.to_dict()
     if args.step_dir:
         from .design.solids import write_step
@@ -334,6 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="assembly order (default: grounded parts, then the parts' order)")
     ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
+    ds.add_argument("--key", metavar="PART", help="design for single-key interlocking with this key (goes in last)")
     ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
     ds.add_argument("--min-radius", type=float, default=0.0, metavar="MM",
                     help="smallest bend radius of a 2D joint (tool radius; keep it above a later --clearance)")

@@ -34,6 +34,7 @@ for the planar contacts kept as they are.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -154,6 +155,12 @@ def load_cases(system: StaticSystem, gravity, lateral_deg: float | None, stages:
     return cases
 
 
+def push_apart_case(system: StaticSystem) -> LoadCase:
+    """MOCCA §7's interlocking load: at every contact, unit forces pushing its two parts apart
+    (push_apart_vector divides them by the number of contacts; λ ~ 1 suits IPOPT better)."""
+    return LoadCase(system.push_apart_vector() * max(1, len(system.structure.contacts)))
+
+
 def tilted_gravities(system: StaticSystem, g, deg: float) -> list[np.ndarray]:
     if system.planar:
         axes = [system.basis[2], -system.basis[2]]
@@ -181,8 +188,16 @@ class KinematicDesign:
 
     def __init__(self, system: StaticSystem, kept_system: StaticSystem | None, report: SiteReport,
                  sequence: list[str], alpha_deg: float | None, min_aperture_deg: float = MIN_APERTURE_DEG,
-                 min_rotation_fraction: float = MIN_ROTATION_FRACTION, lower: dict[int, SiteCone] | None = None):
+                 min_rotation_fraction: float = MIN_ROTATION_FRACTION, lower: dict[int, SiteCone] | None = None,
+                 movable: Sequence[str] | None = None, hessian: str = "exact"):
         self.system, self.kept, self.report = system, kept_system, report
+        # parts that need a removal direction: the system's free parts, unless some parts are held
+        # for the statics but must still go in (the key of an interlocking assembly)
+        self.movable = list(movable) if movable is not None else None
+        # "limited-memory" (L-BFGS) for the push-apart load of an interlocking design: there the
+        # exact Hessian of the bilinear λ·f(Ψ) is so indefinite that IPOPT regularises it by ~1e5
+        # and creeps (3000 iterations, no progress on the 6-part sphere); L-BFGS reaches E ~ 1e-10
+        self.hessian = hessian
         self.sites = report.sites
         self.sequence = sequence
         self.alpha = None if alpha_deg is None else math.radians(alpha_deg)
@@ -214,6 +229,10 @@ class KinematicDesign:
         p1 = None
         for start in self._starts(initial, starts, seed):
             r = self._solve(cases, phase=1, initial=start)
+            if self.hessian != "exact" and not r.equilibrium and r.energy < 1e-3:
+                polished = self._solve(cases, phase=1, initial=r, hessian="exact")  # Newton, near the optimum
+                if polished.energy < r.energy:
+                    r = polished
             if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
                 p1 = r
             if p1.equilibrium and p1.assemblable:
@@ -221,11 +240,11 @@ class KinematicDesign:
         if not p1.equilibrium or robust_cases is None:
             return p1
         p2 = self._solve(robust_cases, phase=2, initial=p1)
-        if p2.status == "Solve_Succeeded":
+        if p2.equilibrium:  # phase 2: feasible, equilibrium kept
             p2.energy = p1.energy
             return p2
         p2b = self._solve(cases, phase=2, initial=p1)
-        if p2b.status == "Solve_Succeeded":
+        if p2b.equilibrium:
             p2b.energy = p1.energy
             p2b.notes.append(f"robust phase 2 failed ({p2.status}); apertures maximised without the tilt margin")
             return p2b
@@ -251,7 +270,8 @@ class KinematicDesign:
                 cones.append(SiteCone(s, vals["beta_lo"], vals["beta_hi"], vals["theta_lo"], vals["theta_hi"]))
             yield KinematicResult(cones, {}, math.inf, False, False, False, "start")
 
-    def _solve(self, cases: list[LoadCase], phase: int, initial: KinematicResult | None) -> KinematicResult:
+    def _solve(self, cases: list[LoadCase], phase: int, initial: KinematicResult | None,
+               hessian: str | None = None) -> KinematicResult:
         sysm, nt = self.system, self.nt
         x, x0, lbx, ubx = [], [], [], []
         g_expr, lbg, ubg = [], [], []
@@ -294,7 +314,7 @@ class KinematicDesign:
 
         # removal directions of the free parts
         dirs = {}
-        free = [n for n in self.sequence if n in sysm.col]
+        free = [n for n in self.sequence if n in sysm.col] if self.movable is None else self.movable
         for name in free:
             start = initial.directions[name] if initial and name in initial.directions else self._start_direction(name)
             if sysm.planar:
@@ -357,6 +377,8 @@ class KinematicDesign:
             for s in self.sites:
                 if case.parts is not None and not (self._in(s.part_a, case) and self._in(s.part_b, case)):
                     continue
+                if s.part_a not in sysm.col and s.part_b not in sysm.col:
+                    continue  # between two held parts: carries nothing (and its λ would be free)
                 lam = var(f"l{ci}_{s.index}", len(site_rows[s.index]), 0.0, ca.inf, 0.1)
                 f = sum(lam[k] * r for k, r in enumerate(site_rows[s.index]))
                 wrench_expr.setdefault(s.index, []).append(f)
@@ -388,6 +410,8 @@ class KinematicDesign:
         G = ca.vertcat(*g_expr) if g_expr else ca.SX(0, 1)
         opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
                 "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-8}
+        if (hessian or self.hessian) != "exact":
+            opts["ipopt.hessian_approximation"] = hessian or self.hessian
         solver = ca.nlpsol("kinematic", "ipopt", {"x": X, "f": f_obj, "g": G}, opts)
         sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         status = solver.stats()["return_status"]
@@ -406,7 +430,11 @@ class KinematicDesign:
             fe = ca.Function("e", [X], [e])
             v = np.array(fe(xv)).ravel()
             directions[name] = v / np.linalg.norm(v)
-        feasible = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        g_val = np.array(ca.Function("g", [X], [G])(xv)).ravel() if G.shape[0] else np.zeros(0)
+        violation = float(max(np.max(np.concatenate([np.array(lbg) - g_val, g_val - np.array(ubg), [0.0]])),
+                              np.max(np.concatenate([np.array(lbx) - xv, xv - np.array(ubx), [0.0]]))))
+        # IPOPT may stop with an error in a step after it has reached a feasible optimum (L-BFGS)
+        feasible = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or violation <= 1e-7
         assemblable = self.alpha is None or (feasible and self._assemblable(cones, directions))
         eq = (e_val <= ENERGY_TOL * len(cases)) if phase == 1 else feasible
         wrenches = {i: [np.array(ca.Function("w", [X], [f])(xv)).ravel() for f in fs] for i, fs in wrench_expr.items()}

@@ -29,13 +29,21 @@ import numpy as np
 from ..errors import ModelError
 from ..model import Assembly
 from ..motion import shapes as S
-from ..motion.analysis import assemblability, support_free_stages
+from ..motion.analysis import assemblability, is_interlocking, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density
 from .boundary import PlanarRegion, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
-from .kinematic import ROBUST_TILT_DEG, KinematicDesign, KinematicResult, SiteCone, load_cases, tilted_gravities
+from .kinematic import (
+    ROBUST_TILT_DEG,
+    KinematicDesign,
+    KinematicResult,
+    SiteCone,
+    load_cases,
+    push_apart_case,
+    tilted_gravities,
+)
 from .profiles import N_TYPE, Z_TYPE
 from .realize import (
     BoundaryDistance,
@@ -148,10 +156,20 @@ def _structure_of(shapes: dict[str, object], names: list[str], grounded, density
     return st
 
 
-def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_deg=None, support_free=False):
-    """Force-based equilibrium under gravity, disassembly cones, and the optional goals: every
-    tilt of gravity by ``lateral_deg`` (the kinematic design's load cases) and every stage."""
-    system = StaticSystem(structure, planar=planar)
+def _held(structure: Structure, key: str | None) -> list[str]:
+    """The parts held for the statics: none beyond the grounded ones, or for an interlocking
+    design the key and the base (is_interlocking's convention)."""
+    if key is None:
+        return []
+    return [key] + ([] if structure.grounded else [n for n in structure.names if n != key][:1])
+
+
+def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_deg=None, support_free=False,
+              key=None):
+    """Force-based equilibrium under gravity (with the key and base held when ``key``),
+    disassembly cones, and the optional goals: every tilt of gravity by ``lateral_deg`` (the
+    kinematic design's load cases), every stage, single-key interlocking."""
+    system = StaticSystem(structure.with_fixed(_held(structure, key)), planar=planar)
     w = system.gravity_vector(gravity)
     force = system.force(w)
     cones = assemblability(structure, seq, alpha)
@@ -166,6 +184,8 @@ def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_d
         failing = support_free_stages(structure, seq, gravity, planar, None)
         goals["support_free"] = not failing
         goals["unsupported_stages"] = failing
+    if key is not None:
+        goals["interlocking"] = is_interlocking(structure, key, planar=planar)
     return force, all(d["assemblable"] for d in dis.values()), dis, goals
 
 
@@ -254,12 +274,17 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     density: float | None = None, max_iterations: int = MAX_ITERATIONS,
                     robust_tilt_deg: float = ROBUST_TILT_DEG, samples_2d: int = SAMPLES_2D,
                     samples_3d: int = SAMPLES_3D, workers: int | None = None,
-                    min_radius: float = 0.0) -> DesignResult:
+                    min_radius: float = 0.0, key: str | None = None) -> DesignResult:
     """Design cone joints for the assembly (module docstring). Either ``model`` (parts need BREP)
     or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names.
 
     ``min_radius`` (mm, 2D joints): the smallest radius of curvature allowed — the end mill's, and
-    an upper bound for a fit clearance applied later (``export-step --clearance``)."""
+    an upper bound for a fit clearance applied later (``export-step --clearance``).
+
+    ``key``: design for single-key interlocking (MOCCA §7, Fig. 16c) instead of gravity. The key
+    goes in last; the kinematic design's load is the push-apart load at every contact with the
+    key and the base (the grounded parts, else the sequence's first part) held, and the verdict
+    on the solids is :func:`~freecad_cone.motion.analysis.is_interlocking`."""
     t_start = time.perf_counter()
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
@@ -280,6 +305,15 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     names = [n for n, _ in named]
     seq = list(sequence) if sequence is not None else [n for n in names if n in set(grounded)] + \
         [n for n in names if n not in set(grounded)]
+    if key is not None:
+        if key not in names:
+            raise ModelError(f"key '{key}' is not a part of the assembly")
+        if key in set(grounded):
+            raise ModelError(f"key '{key}' is grounded: the key must be a part that goes in last")
+        if sequence is None:
+            seq = [n for n in seq if n != key] + [key]
+        elif seq[-1] != key:
+            raise ModelError(f"the key '{key}' must come last in the sequence")
     structure = structure.reordered(seq)
     seq = structure.names
     g = np.asarray(gravity, float) / np.linalg.norm(gravity)
@@ -291,8 +325,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     if not structure.contacts:
         raise ModelError("the parts do not touch: no contact to turn into a joint")
 
+    held = _held(structure, key)
     t0 = time.perf_counter()
-    force0, assm0, _, goals0 = _verdicts(structure, planar, g, seq, alpha_deg, lateral_deg, support_free)
+    force0, assm0, _, goals0 = _verdicts(structure, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
     times["verification"] += time.perf_counter() - t0
     report = find_sites(structure, seq, planar)
     if not report.sites:
@@ -312,11 +347,20 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     spacing = 0.01 * structure.length_scale
     for it in range(1, max_iterations + 1):
         t0 = time.perf_counter()
-        system = StaticSystem(kin_struct, planar=planar)
-        kept_sys = StaticSystem(replace(kin_struct, contacts=[c for c, _ in report.kept]), planar=planar)
-        kd = KinematicDesign(system, kept_sys, report, seq, alpha_deg, lower=lower)
-        cases = load_cases(system, g, lateral_deg, stages)
-        robust = load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages) if robust_tilt_deg else None
+        statics = kin_struct.with_fixed(held)
+        system = StaticSystem(statics, planar=planar)
+        kept_sys = StaticSystem(replace(statics, contacts=[c for c, _ in report.kept]), planar=planar)
+        movable = [n for n in seq if not kin_struct.body(n).grounded] if key is not None else None
+        if movable is not None and not kin_struct.grounded:
+            movable = movable[1:]  # the base goes in first, against nothing
+        kd = KinematicDesign(system, kept_sys, report, seq, alpha_deg, lower=lower, movable=movable,
+                             hessian="exact" if key is None else "limited-memory")
+        if key is not None:
+            cases = robust = [push_apart_case(system)]
+        else:
+            cases = load_cases(system, g, lateral_deg, stages)
+            robust = (load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages)
+                      if robust_tilt_deg else None)
         kin = kd.solve(cases, robust, initial=best.kinematic if best else None)
         history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0
@@ -392,7 +436,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
         after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
-        force1, assm1, dis1, goals1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free)
+        force1, assm1, dis1, goals1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
         times["verification"] += time.perf_counter() - t0
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
                               force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,

@@ -4,7 +4,9 @@
   h·tan(tilt) (MOCCA Fig. 19's leaning tower, one block per course);
 * :func:`stack` — MOCCA Fig. 17-like: blocks stacked in a staircase that overhangs its base;
 * :func:`scarecrow` — MOCCA Fig. 15-like: a post on a grounded base with two arms hung on its
-  sides by vertical contacts only (not in equilibrium with planar contacts).
+  sides by vertical contacts only (not in equilibrium with planar contacts);
+* :func:`sphere_pieces` — MOCCA Fig. 16's 6-part sphere (3D OCP solids): the sphere cut by the
+  planes x = ±y, y = ±z, z = ±x into one piece around each half-axis, 12 planar contacts.
 """
 
 from __future__ import annotations
@@ -38,3 +40,28 @@ def scarecrow(post_w: float = 20.0, post_h: float = 80.0, arm_w: float = 20.0, a
         "arm_l": rectangle(-arm_w, y0, arm_w, arm_h),
         "arm_r": rectangle(post_w, y0, arm_w, arm_h),
     }
+
+
+def sphere_pieces(radius: float = 30.0) -> list[tuple[str, object]]:
+    """[(name, OCP solid)] for the pieces "+x", "-x", "+y", "-y", "+z", "-z" (sphere ∩ the
+    pyramid from the centre over the cube face on that half-axis)."""
+    import cadquery as cq
+
+    sphere = cq.Solid.makeSphere(radius, angleDegrees1=-90, angleDegrees2=90)
+    far = 2.0 * radius
+    out = []
+    for k in range(3):
+        for sign in (1, -1):
+            base = []
+            for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                p = [0.0, 0.0, 0.0]
+                p[k], p[(k + 1) % 3], p[(k + 2) % 3] = sign * far, a * far, b * far
+                base.append(cq.Vector(*p))
+            apex = cq.Vector(0, 0, 0)
+            faces = [cq.Face.makeFromWires(cq.Wire.makePolygon(base, close=True))]
+            faces += [cq.Face.makeFromWires(cq.Wire.makePolygon([apex, base[i], base[(i + 1) % 4]], close=True))
+                      for i in range(4)]
+            pyramid = cq.Solid.makeSolid(cq.Shell.makeShell(faces)).fix()
+            piece = sphere.intersect(pyramid).Solids()[0]
+            out.append((("+" if sign > 0 else "-") + "xyz"[k], piece.wrapped))
+    return out

@@ -260,13 +260,25 @@ class SplitResult:
 
 
 def fuse(a, b) -> TopoDS_Shape:
-    op = BRepAlgoAPI_Fuse(a, b)
-    op.Build()
-    if not op.IsDone():
-        raise RuntimeError("fuse failed")
-    uni = ShapeUpgrade_UnifySameDomain(op.Shape(), True, True, True)
-    uni.Build()
-    return uni.Shape()
+    """The union of two touching solids, faces of one surface merged.
+
+    OCC's fuse sometimes returns an empty shape for solids that share sub-shapes with other
+    solids split before (a sphere's pieces share its edges; seen on the 6-part sphere): then the
+    union is built again from copies, and a union whose volume is not the sum is an error."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+
+    want = volume(a) + volume(b)
+    for attempt in range(2):
+        x, y = (a, b) if attempt == 0 else (BRepBuilderAPI_Copy(a).Shape(), BRepBuilderAPI_Copy(b).Shape())
+        op = BRepAlgoAPI_Fuse(x, y)
+        op.Build()
+        if not op.IsDone():
+            continue
+        uni = ShapeUpgrade_UnifySameDomain(op.Shape(), True, True, True)
+        uni.Build()
+        if abs(volume(uni.Shape()) - want) <= 1e-6 * want:
+            return uni.Shape()
+    raise RuntimeError("fuse failed: OCC's union of the two parts is not a solid of their total volume")
 
 
 def _as_one(solids):

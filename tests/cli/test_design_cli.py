@@ -82,3 +82,10 @@ def test_design_out_then_export_step(leaning, tmp_path):
     assert len(e["pairs"]) == 2 and all(p["overlap_volume"] < 1e-6 for p in e["pairs"])
     total = sum(f["volume"] for f in e["files"].values())
     assert abs(total - 1500.0) <= 1e-6 * 1500.0 and abs(e["assembly_volume"] - total) <= 1e-6 * total
+
+
+def test_design_unknown_key_is_one_line(leaning):
+    r = subprocess.run([BIN, "design", str(leaning), "--key", "nosuchpart"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and "--key" in r.stderr and "nosuchpart" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -237,3 +237,52 @@ def test_min_radius_lets_a_fit_clearance_be_applied():
         c = inset(r.parts[j.site.part_a], r.parts[j.site.part_b], 0.1).check
         assert c.ok, c.problems
         assert abs(c.distance - 0.1) < 1e-3
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    from dataclasses import replace
+
+    from freecad_cone.motion.structure import from_shapes
+
+    parts = DS.sphere_pieces(30.0)
+    seq = ["+x", "-x", "+y", "-y", "-z", "+z"]  # the key +z last
+    return parts, from_shapes(parts, []).reordered(seq), seq, replace
+
+
+def test_sphere_with_planar_contacts_is_not_interlocking(sphere):
+    from freecad_cone.motion.analysis import is_interlocking
+
+    parts, st, seq, _ = sphere
+    assert len(st.contacts) == 12 and all(c.kind == "planar" for c in st.contacts)
+    vols = [b.volume for b in st.bodies]
+    assert np.allclose(vols, 4 / 3 * math.pi * 30.0 ** 3 / 6, rtol=1e-6)
+    assert not is_interlocking(st, "+z")
+
+
+def test_sphere_kinematic_design_balances_the_push_apart_load(sphere):
+    """Fig. 16c's load (MOCCA §7): with the key +z and the base +x held, unit forces pushing the
+    two parts of every contact apart. Flat contacts carry none of it (relative energy 1); the
+    required cones V̄ found by the kinematic design (L-BFGS IPOPT) carry all of it."""
+    from freecad_cone.design.kinematic import push_apart_case
+
+    parts, st, seq, replace = sphere
+    report = find_sites(st, seq, planar=False)
+    assert len(report.sites) == 12
+    statics = st.with_fixed(["+z", "+x"])
+    system = StaticSystem(statics)
+    case = push_apart_case(system)
+    flat = system.force(case.w)
+    assert flat.relative_energy > 0.1 and not flat.equilibrium
+    kd = KinematicDesign(system, StaticSystem(replace(statics, contacts=[])), report, seq, None,
+                         movable=seq[1:], hessian="limited-memory")
+    kin = kd.solve([case])
+    assert kin.energy < 1e-8, kin.energy
+    # the wrenches the joints carry balance the load on every free part (an independent sum)
+    total = case.w.copy()
+    for s in report.sites:
+        for f in kin.wrenches.get(s.index, []):
+            for part, sign in ((s.part_b, 1.0), (s.part_a, -1.0)):
+                if part in system.col:
+                    total[system.col[part]:system.col[part] + 6] += sign * f
+    assert np.linalg.norm(total) < 1e-3 * np.linalg.norm(case.w)
