@@ -188,7 +188,8 @@ def cmd_design(args, out) -> int:
     result = design_assembly(
         model, alpha_deg=args.alpha, joint_type=args.joint_type, sequence=_names(args.sequence, model, "--sequence"),
         lateral_deg=args.lateral, support_free=args.support_free, max_iterations=args.iterations,
-        min_radius=args.min_radius, key=(_names(args.key, model, "--key") or [None])[0])
+        min_radius=args.min_radius, key=(_names(args.key, model, "--key") or [None])[0],
+        mortise_tenon=args.mortise_tenon)
     d = result.to_dict()
     if args.step_dir:
         from .design.solids import write_step
@@ -334,6 +335,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="assembly order (default: grounded parts, then the parts' order)")
     ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
+    ds.add_argument("--mortise-tenon", action="store_true",
+                    help="build each joint as its tilted mortise-and-tenon variant (2D, MOCCA Fig. 16d)")
     ds.add_argument("--key", metavar="PART", help="design for single-key interlocking with this key (goes in last)")
     ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
     ds.add_argument("--min-radius", type=float, default=0.0, metavar="MM",

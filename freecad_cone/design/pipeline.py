@@ -274,7 +274,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     density: float | None = None, max_iterations: int = MAX_ITERATIONS,
                     robust_tilt_deg: float = ROBUST_TILT_DEG, samples_2d: int = SAMPLES_2D,
                     samples_3d: int = SAMPLES_3D, workers: int | None = None,
-                    min_radius: float = 0.0, key: str | None = None) -> DesignResult:
+                    min_radius: float = 0.0, key: str | None = None, mortise_tenon: bool = False) -> DesignResult:
     """Design cone joints for the assembly (module docstring). Either ``model`` (parts need BREP)
     or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names.
 
@@ -284,7 +284,12 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     ``key``: design for single-key interlocking (MOCCA §7, Fig. 16c) instead of gravity. The key
     goes in last; the kinematic design's load is the push-apart load at every contact with the
     key and the base (the grounded parts, else the sequence's first part) held, and the verdict
-    on the solids is :func:`~freecad_cone.motion.analysis.is_interlocking`."""
+    on the solids is :func:`~freecad_cone.motion.analysis.is_interlocking`.
+
+    ``mortise_tenon`` (2D): replace every realised joint by its tilted mortise-and-tenon variant
+    (MOCCA Fig. 16d): walls along the joint's u, so each part comes out along one direction
+    (assemblability is then judged without α) and the motion cones only shrink, so equilibrium
+    and interlocking are kept — checked again on the new solids."""
     t_start = time.perf_counter()
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
@@ -451,8 +456,54 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             if j.realisation.distance > 1e-6 or not j.realisation.feasible:
                 lower[j.site.index] = realised_cone_box(j.realisation.rows, j.realisation.normals, j.required, system)
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")
+    if mortise_tenon:
+        if not planar:
+            raise ModelError("the mortise-and-tenon variant is built for planar assemblies only")
+        t0 = time.perf_counter()
+        best = _mortise_tenon_variant(best, original, seq, structure, dens, axis, g, lateral_deg, support_free, key)
+        times["solids"] += time.perf_counter() - t0
     best.time_s = {**times, "total": time.perf_counter() - t_start}
     return best
+
+
+def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, axis, g, lateral_deg, support_free,
+                           key) -> DesignResult:
+    """The design's joints rebuilt as tilted mortise-and-tenon joints on the original parts (in
+    the same order, so that each keeps its distance from those made before); a joint whose
+    variant cannot be split stays the curved cone joint, and is reported."""
+    from .solids import check_split, fuse, mortise_tenon_tool, split_union
+
+    current = dict(original)
+    joints, notes = [], []
+    for j in best.joints:
+        a, b = j.site.part_a, j.site.part_b
+        if j.split_problems:  # the contact stayed planar
+            joints.append(j)
+            continue
+        union = fuse(current[a], current[b])
+        try:
+            res = split_union(current[a], current[b], mortise_tenon_tool(j.realisation.geometry, union))
+            problems = list(check_split(res, current[a], current[b]).problems)
+        except (RuntimeError, ValueError) as exc:
+            problems = [f"split failed: {exc}"]
+        if problems:
+            notes.append(f"{a}-{b}: mortise-and-tenon not buildable ({'; '.join(problems)}); kept the cone joint")
+            new_a, new_b, again = _split(j.realisation, current[a], current[b], union, True, j.site)
+            if not again:
+                current[a], current[b] = new_a, new_b
+            joints.append(replace(j, split_problems=again))
+            continue
+        current[a], current[b] = res.part_a, res.part_b
+        rz = replace(j.realisation, kind=f"mortise-tenon-{j.realisation.kind}")
+        joints.append(replace(j, realisation=rz, half_angle_deg=0.0, axis=np.asarray(j.realisation.u, float)))
+    changed = {n: s for n, s in current.items() if s is not original[n]}
+    after = _structure_of(current, seq, structure.grounded, dens, axis)
+    force, assm, dis, goals = _verdicts(after, True, g, seq, None, lateral_deg, support_free, key)
+    return replace(best, parts=changed, joints=joints, equilibrium_after=force.equilibrium,
+                   energy_after=force.relative_energy, assemblable_after=assm, disassembly_after=dis,
+                   goals_after=goals, alpha_deg=None,
+                   notes=best.notes + notes + ["mortise-and-tenon variant: each joint admits one removal "
+                                               "direction (its u), so assemblability is judged without alpha"])
 
 
 def _independent_batches(cones: list[SiteCone]) -> list[list[SiteCone]]:

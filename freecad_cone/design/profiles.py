@@ -435,3 +435,18 @@ def inset_rectangle(corner, e1, e2, l1: float, l2: float, margin: float):
         raise ValueError("contact too small for a 3D joint with this margin")
     corner = np.asarray(corner, float) + margin * (np.asarray(e1, float) + np.asarray(e2, float))
     return corner, np.asarray(e1, float), np.asarray(e2, float), l1 - 2 * margin, l2 - 2 * margin
+
+
+def tenon_segments(kind: str, params, a: float) -> list[tuple[float, float, float]]:
+    """A profile's bumps as rectangles (x0, x1, height) for its tilted mortise-and-tenon variant
+    (MOCCA Fig. 16d): n-type one tenon over [w1, a − w2]; z-type a tenon and a mortise, split
+    at the middle of [w1, a − w2]."""
+    p = [float(v) for v in params]
+    if kind == N_TYPE:
+        w1, h, w2 = p
+        return [(w1, a - w2, h)]
+    if kind == Z_TYPE:
+        w1, h1, h2, w2 = p
+        mid = 0.5 * (w1 + a - w2)
+        return [(w1, mid, h1), (mid, a - w2, -h2)]
+    raise ValueError(f"unknown joint type {kind!r}")

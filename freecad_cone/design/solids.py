@@ -200,6 +200,40 @@ def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05)
     return face, surf
 
 
+def mortise_tenon_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05):
+    """The tilted mortise-and-tenon variant of a planar joint (MOCCA Fig. 16d, Fig. 7): the
+    profile's bumps become rectangles whose walls run along u (the frame's ey), so B comes out
+    along u only — a motion cone inside the curved joint's. An open polyline along the contact
+    line, extruded through the thickness: a shell of planar faces."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakePolygon
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.gp import gp_Vec
+
+    from .profiles import tenon_segments
+
+    fr, a, b = profile.frame, profile.a, profile.b
+    diag = float(np.linalg.norm(np.ptp(bbox_corners(union), axis=0)))
+    pad = pad_fraction * diag
+    z0, z1 = frame_range(union, fr.origin, fr.ez, pad)
+
+    def line(x):
+        return b / a * x
+
+    local = [(-pad, line(-pad))]
+    for x0, x1, h in tenon_segments(profile.kind, profile.params, a):
+        local += [(x0, line(x0)), (x0, line(x0) + h), (x1, line(x1) + h), (x1, line(x1))]
+    local.append((a + pad, line(a + pad)))
+    mk = BRepBuilderAPI_MakePolygon()
+    last = None
+    for x, y in local:
+        if last is not None and math.hypot(x - last[0], y - last[1]) < 1e-9 * diag:
+            continue
+        mk.Add(gp_Pnt(*map(float, fr.to_world(x, y, z0))))
+        last = (x, y)
+    prism = BRepPrimAPI_MakePrism(mk.Wire(), gp_Vec(*map(float, (z1 - z0) * fr.ez)))
+    return prism.Shape()
+
+
 def patch_face(patch: BicubicPatch):
     """The Bézier patch as an exact degree-3 × 3 B-spline face over [0, 1]²."""
     surf = _bspline_surface(patch.pole_points(), [0.0, 1.0], [4, 4], [0.0, 1.0], [4, 4], 3, 3)

@@ -286,3 +286,31 @@ def test_sphere_kinematic_design_balances_the_push_apart_load(sphere):
                 if part in system.col:
                     total[system.col[part]:system.col[part] + 6] += sign * f
     assert np.linalg.norm(total) < 1e-3 * np.linalg.norm(case.w)
+
+
+def test_mortise_and_tenon_variant_keeps_equilibrium_with_one_removal_direction():
+    """Fig. 16d: walls along each joint's u. Verdicts are recomputed on the new solids (planar
+    faces only, so the contact analysis is exact): still in equilibrium, volumes conserved, and
+    each part slides out along u but not 3° off it."""
+    from freecad_cone.motion.structure import from_shapes
+
+    shapes = [(n, getattr(s, "wrapped", s)) for n, s in
+              prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 10.0)]
+    r = design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=5.0, mortise_tenon=True)
+    assert not r.equilibrium_before and r.equilibrium_after and r.assemblable_after
+    assert all(j.realisation.kind == "mortise-tenon-n" and j.half_angle_deg == 0.0 for j in r.joints)
+    new = dict(shapes) | r.parts
+    v0 = sum(volume(s) for _, s in shapes)
+    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-9 * v0
+    assert all(is_valid(s) for s in r.parts.values())
+    st = from_shapes(list(new.items()), ["c0"])
+    for j in r.joints:
+        u = np.asarray(j.realisation.u, float)
+        normals = np.vstack([c.normals if c.part_b == j.site.part_b else -c.normals for c in st.contacts
+                             if {c.part_a, c.part_b} == {j.site.part_a, j.site.part_b}])
+        assert np.min(normals @ u) > -1e-9  # free along u
+        e3 = np.asarray(st.prism_axis, float)
+        side = np.cross(e3, u)
+        for sgn in (1, -1):
+            d = math.cos(math.radians(3)) * u + sgn * math.sin(math.radians(3)) * side
+            assert np.min(normals @ d) < -1e-3  # blocked 3° off u: a wall
