@@ -2,7 +2,8 @@
 
 2D: the section of the solid by the joint's plane as ordered loops (every ``spacing`` along each
 edge) with an even–odd inside test, so the distance is signed. 3D: points on every face on a
-(u, v) grid of about ``spacing``, kept when inside the face (unsigned).
+(u, v) grid of about ``spacing``, kept when inside the face, with outward normals for the sign
+(:class:`SurfaceSide`).
 """
 
 from __future__ import annotations
@@ -84,12 +85,19 @@ class PlanarRegion:
         return np.count_nonzero(crosses & (x[:, None] < xi), axis=1) % 2 == 1
 
 
-def surface_boundary(shape, spacing: float) -> np.ndarray:
-    pts = []
+def surface_boundary(shape, spacing: float, with_normals: bool = False):
+    """Points on every face on a (u, v) grid of about ``spacing`` (kept when inside the face) and
+    along every edge. ``with_normals``: also the outward unit normals of the face samples
+    ((points, face_points, face_normals)), for a signed distance."""
+    from OCP.BRepLProp import BRepLProp_SLProps
+    from OCP.TopAbs import TopAbs_REVERSED
+
+    pts, fpts, fnrm = [], [], []
     exp = TopExp_Explorer(shape, TopAbs_FACE)
     while exp.More():
         face = TopoDS.Face_s(exp.Current())
         surf = BRepAdaptor_Surface(face, True)
+        flip = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
         u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
         p00, p10, p01 = (surf.Value(u, v) for u, v in ((u0, v0), (u1, v0), (u0, v1)))
         lu = max(p00.Distance(p10), spacing)
@@ -100,12 +108,37 @@ def surface_boundary(shape, spacing: float) -> np.ndarray:
                 if BRepClass_FaceClassifier(face, gp_Pnt2d(float(u), float(v)), 1e-7).State() in (TopAbs_IN, TopAbs_ON):
                     p = surf.Value(float(u), float(v))
                     pts.append((p.X(), p.Y(), p.Z()))
+                    if with_normals:
+                        props = BRepLProp_SLProps(surf, float(u), float(v), 1, 1e-9)
+                        if props.IsNormalDefined():
+                            d = props.Normal()
+                            fpts.append(pts[-1])
+                            fnrm.append((flip * d.X(), flip * d.Y(), flip * d.Z()))
         exp.Next()
         ex2 = TopExp_Explorer(face, TopAbs_EDGE)
         while ex2.More():
             pts.extend(map(tuple, _edge_points(TopoDS.Edge_s(ex2.Current()), spacing)))
             ex2.Next()
+    if with_normals:
+        return np.array(pts, float), np.array(fpts, float).reshape(-1, 3), np.array(fnrm, float).reshape(-1, 3)
     return np.array(pts, float)
+
+
+class SurfaceSide:
+    """Inside test of a closed surface from outward-normal samples: p is inside when it lies
+    behind the nearest sample's tangent plane (exact for the flat faces of a contact region,
+    a sampling-accurate sign near curved ones)."""
+
+    def __init__(self, points: np.ndarray, normals: np.ndarray):
+        from scipy.spatial import cKDTree
+
+        self.pts, self.nrm = np.asarray(points, float), np.asarray(normals, float)
+        self.tree = cKDTree(self.pts)
+
+    def inside(self, p) -> np.ndarray:
+        p = np.atleast_2d(p)
+        _, i = self.tree.query(p)
+        return np.einsum("ij,ij->i", p - self.pts[i], self.nrm[i]) <= 0.0
 
 
 def face_normals(face, n: int = 5) -> list[np.ndarray]:

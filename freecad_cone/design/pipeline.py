@@ -33,7 +33,7 @@ from ..motion.analysis import assemblability, is_interlocking, support_free_stag
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density
-from .boundary import PlanarRegion, section_loops, surface_boundary
+from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
 from .kinematic import (
     ROBUST_TILT_DEG,
@@ -59,6 +59,7 @@ from .sites import JointSite, find_sites
 MAX_ITERATIONS = 4
 RETRY_MARGIN = 0.2  # of the contact's span, when a joint's split fails (default margin 0.08)
 DEFAULT_ALPHA_DEG = 5.0
+MAX_PATCH_TILT_DEG = 80.0
 
 
 @dataclass
@@ -156,6 +157,27 @@ def _structure_of(shapes: dict[str, object], names: list[str], grounded, density
     return st
 
 
+def _interlocking_sequence(structure: Structure, order: list[str], key: str) -> list[str]:
+    """Breadth-first from the first part over the contacts (networkx), the key last: every part
+    then goes in against parts already placed. On the 6-part sphere the plain name order put the
+    piece opposite the base second, touching nothing, and the design was not assemblable; this
+    order gives an interlocking, assemblable result."""
+    import networkx as nx
+
+    g = nx.Graph()
+    g.add_nodes_from(order)
+    g.add_edges_from((c.part_a, c.part_b) for c in structure.contacts if key not in (c.part_a, c.part_b))
+    rank = {n: k for k, n in enumerate(order)}
+    seq: list[str] = []
+    for start in order:
+        if start in seq:
+            continue
+        seq.append(start)
+        for _, child in nx.bfs_edges(g, start, sort_neighbors=lambda ns: sorted(ns, key=rank.__getitem__)):
+            seq.append(child)
+    return seq + [key]
+
+
 def _held(structure: Structure, key: str | None) -> list[str]:
     """The parts held for the statics: none beyond the grounded ones, or for an interlocking
     design the key and the base (is_interlocking's convention)."""
@@ -219,8 +241,11 @@ def _planar_site(site: JointSite, union, axis, spacing, shape_a, shape_b) -> Pla
 
 def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
     da, db = _depths(site, shape_a, shape_b)
-    return PatchSite(np.asarray(site.contact.points, float), site.normal,
-                     BoundaryDistance(surface_boundary(union, spacing)), da, db)
+    pts, fpts, fnrm = surface_boundary(union, spacing, with_normals=True)
+    # signed: a joint must not leave the union through the far side of a thin part (the sphere's
+    # pieces are wedges: unsigned, a bump through a wedge's tip looked far from the boundary)
+    side = SurfaceSide(fpts, fnrm) if len(fpts) else None
+    return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts, side), da, db)
 
 
 def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
@@ -316,7 +341,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         if key in set(grounded):
             raise ModelError(f"key '{key}' is grounded: the key must be a part that goes in last")
         if sequence is None:
-            seq = [n for n in seq if n != key] + [key]
+            seq = _interlocking_sequence(structure, [n for n in seq if n != key], key)
         elif seq[-1] != key:
             raise ModelError(f"the key '{key}' must come last in the sequence")
     structure = structure.reordered(seq)
@@ -401,6 +426,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 # a part held by this joint alone may come out along the joint's own u, whatever
                 # the kinematic design's direction (its box model cannot tell which way a hook opens)
                 direction = None if b in lone else kin.directions.get(b)
+                if not planar and direction is not None:
+                    # a removal direction far from the normal needs a hook sheared at least that far
+                    oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
+                    opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
                 jobs.append((planar, cone, ps, _frame(system), direction, alpha_deg,
                              kin.wrenches.get(site.index), opts, union))
             realised = _realise_all(jobs, workers)

@@ -85,11 +85,12 @@ class Realisation:
 
 
 class BoundaryDistance:
-    """Unsigned distance to the boundary of the union of two parts in the joint's plane (2D) or to
-    its surface (3D), from dense boundary samples (KD-tree), minus the sampling's chord error."""
+    """Distance to the boundary of the union of two parts in the joint's plane (2D) or to its
+    surface (3D), from dense boundary samples (KD-tree), minus the sampling's chord error; signed
+    (< 0 outside) when an inside test is given."""
 
     def __init__(self, boundary_points: np.ndarray, region=None):
-        self.region = region  # optional inside test (2D): then the distance is signed, < 0 outside
+        self.region = region  # optional inside test (PlanarRegion, SurfaceSide): then signed, < 0 outside
         self.pts = np.asarray(boundary_points, float)
         self.tree = cKDTree(self.pts)
         d, _ = self.tree.query(self.pts, k=2)

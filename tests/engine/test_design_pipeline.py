@@ -314,3 +314,29 @@ def test_mortise_and_tenon_variant_keeps_equilibrium_with_one_removal_direction(
         for sgn in (1, -1):
             d = math.cos(math.radians(3)) * u + sgn * math.sin(math.radians(3)) * side
             assert np.min(normals @ d) < -1e-3  # blocked 3° off u: a wall
+
+
+def test_sphere_is_designed_single_key_interlocking():
+    """MOCCA Fig. 16c: the 6-part sphere with α = 3°, key +z. Verdicts on the new solids:
+    interlocking (push-apart equilibrium without friction and no sliding motion left), in
+    equilibrium under gravity with key and base held, every part removable within ≥ 3°;
+    solids valid, volumes conserved, no overlaps."""
+    from freecad_cone.design.solids import is_valid as valid
+
+    parts = DS.sphere_pieces(30.0)
+    r = design_assembly(shapes=parts, alpha_deg=3.0, key="+z", max_iterations=2)
+    assert r.goals_before["interlocking"] is False
+    assert r.goals_after["interlocking"] is True, r.summary()
+    assert r.equilibrium_after and r.assemblable_after
+    assert r.sequence[0] == "+x" and r.sequence[-1] == "+z"
+    assert min(d["half_angle_deg"] for d in r.disassembly_after.values()) >= 3.0
+    built = [j for j in r.joints if not j.split_problems]
+    assert len(built) >= 6  # the others stay planar and are reported
+    new = dict(parts) | r.parts
+    v0 = sum(volume(s) for _, s in parts)
+    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
+    assert all(valid(s) for s in r.parts.values())
+    names = list(new)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert common_volume(new[a], new[b]) <= 1e-9 * volume(new[a])
