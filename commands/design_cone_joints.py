@@ -2,8 +2,10 @@
 
 from . import _common
 
-#: the command has no dialog: the defaults of ``bin/freecad-cone design``
+#: the defaults of ``bin/freecad-cone design`` (used as they are when there is no GUI)
 OPTIONS = {"alpha_deg": 5.0, "joint_type": "auto"}
+#: the task panel last opened (the GUI tests drive it)
+last_panel = None
 
 
 def summary(d: dict) -> str:
@@ -26,11 +28,19 @@ def summary(d: dict) -> str:
 class Command(_common.AssemblyCommand):
     icon = "Cone_Design"
     menu = "Design cone joints"
-    tooltip = ("Design cone joints (alpha 5 deg, joint type auto) so the assembly stands and comes apart; "
-               "the new solids replace the parts in a ConeJoints group, in one undo step")
+    tooltip = ("Design cone joints so the assembly stands (or interlocks) and comes apart: options in a "
+               "task panel; the new solids replace the parts in a ConeJoints group, in one undo step")
 
     def run(self, doc, assembly):
+        global last_panel
+        from . import design_panel
+
+        last_panel = design_panel.show(doc, assembly, self.design)
+        if last_panel is None:
+            self.design(doc, assembly, OPTIONS)
+
+    def design(self, doc, assembly, options: dict):
         from freecad_cone.fc.cone_joints import run_design
 
-        d = run_design(doc, assembly.Name, **OPTIONS)
+        d = run_design(doc, assembly.Name, **options)
         _common.show_result(self.menu, summary(d))

@@ -157,6 +157,13 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
         App.setActiveDocument(doc.Name)
         Gui.runCommand("Cone_Design")
         QtWidgets.QApplication.processEvents()
+        panel = _design_panel()
+        assert panel.options() == {"alpha_deg": 5.0, "joint_type": "auto", "lateral_deg": None,
+                                   "support_free": False, "key": None, "mortise_tenon": False, "min_radius": 0.0}
+        assert [panel.key.itemText(i) for i in range(1, panel.key.count())] == ["c0", "c1", "c2"]
+        panel.accept()
+        QtWidgets.QApplication.processEvents()
+        assert not Gui.Control.activeDialog()
         group = next((o for o in doc.Objects if o.Label.startswith("ConeJoints")), None)
         assert group is not None, _report_text()[-2000:]
         assert len(group.Group) == 3
@@ -164,5 +171,41 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
         assert "equilibrium after: True" in _report_text()
         assert analyse_stability(read_assembly(doc, "Assembly", with_brep=True), alpha_deg=5.0).equilibrium
         assert any("cone" in n.lower() or "design" in n.lower() for n in doc.UndoNames), doc.UndoNames
+    finally:
+        App.closeDocument(doc.Name)
+
+
+def _design_panel():
+    import freecad_cone_commands.design_cone_joints as dc
+
+    assert Gui.Control.activeDialog(), "Cone_Design opened no task panel"
+    return dc.last_panel
+
+
+def test_design_panel_cancel_leaves_the_document_unchanged():
+    from freecad_cone.fc import samples
+
+    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
+    doc = samples.leaning_pair_document("design_cancel")
+    try:
+        doc.recompute()
+        App.setActiveDocument(doc.Name)
+        before = sorted(o.Name for o in doc.Objects)
+        undo = list(doc.UndoNames)
+        Gui.runCommand("Cone_Design")
+        QtWidgets.QApplication.processEvents()
+        panel = _design_panel()
+        panel.no_alpha.setChecked(True)
+        panel.mortise_tenon.setChecked(True)
+        panel.key.setCurrentIndex(2)
+        opts = panel.options()
+        assert opts["alpha_deg"] is None and opts["mortise_tenon"] and opts["key"] == "c1"
+        os.makedirs(ARTIFACTS, exist_ok=True)
+        shot = os.path.join(ARTIFACTS, "gui-design-panel.png")
+        assert Gui.getMainWindow().grab().save(shot) and os.path.getsize(shot) > 10000
+        panel.reject()
+        QtWidgets.QApplication.processEvents()
+        assert not Gui.Control.activeDialog()
+        assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
     finally:
         App.closeDocument(doc.Name)
