@@ -196,8 +196,8 @@ def test_ten_part_stack_is_designed_into_equilibrium():
     assert not r.equilibrium_before
     assert r.equilibrium_after and r.assemblable_after, r.summary()
     assert len(r.joints) == 9
-    # a joint whose split fails is left planar and reported (known: one in this stack, see docs/design.md)
-    assert sum(bool(j.split_problems) for j in r.joints) <= 1
+    # every joint is built (until session 3 one split failed and its contact stayed planar)
+    assert not any(j.split_problems for j in r.joints), [j.split_problems for j in r.joints]
     assert all(d["half_angle_deg"] >= ALPHA for d in r.disassembly_after.values())
     before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
     after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
