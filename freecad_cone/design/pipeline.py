@@ -409,6 +409,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             towards_earlier[c.part_b] = towards_earlier.get(c.part_b, 0) + 1
         lone = {n for n, k in towards_earlier.items() if k == 1}
 
+        shared_u: dict[tuple[str, str], np.ndarray] = {}
         for batch in _independent_batches(kin.cones):
             # sites of one batch share no part: their unions, hence their realisations, are independent
             t0 = time.perf_counter()
@@ -430,6 +431,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     # a removal direction far from the normal needs a hook sheared at least that far
                     oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
                     opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
+                if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
+                    opts["fixed_u"] = shared_u[(a, b)]
                 jobs.append((planar, cone, ps, _frame(system), direction, alpha_deg,
                              kin.wrenches.get(site.index), opts, union))
             realised = _realise_all(jobs, workers)
@@ -457,6 +460,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                         problems = []
                 if not problems:
                     current[a], current[b] = new_a, new_b
+                    shared_u.setdefault((a, b), np.asarray(rz.u, float))
                 if planar:
                     half, ax = planar_exact_cone(rz.geometry)
                 else:  # sampled (Theorem 3.2: an upper bound of the exact half-angle), tilted patches too
@@ -563,6 +567,14 @@ def _frame(system: StaticSystem):
 def _realise_one(job):
     planar, cone, ps, frame, direction, alpha, wrenches, opts, _ = job
     fn = realise_planar if planar else realise_patch
+    if "fixed_u" in opts:
+        try:
+            return fn(cone, ps, frame, direction, alpha, wrenches=wrenches, **opts)
+        except ValueError as exc:  # the pair's u does not suit this contact: its own u, reported
+            free = {k: v for k, v in opts.items() if k != "fixed_u"}
+            rz = fn(cone, ps, frame, direction, alpha, wrenches=wrenches, **free)
+            rz.notes.append(f"own principal direction: the pair's shared u does not fit ({exc})")
+            return rz
     return fn(cone, ps, frame, direction, alpha, wrenches=wrenches, **opts)
 
 
@@ -588,11 +600,25 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
             tool, _ = patch_joint_shell(rz.geometry, big)
         res = split_union(shape_a, shape_b, tool)
         chk = check_split(res, shape_a, shape_b)
-        if chk.problems:
-            return shape_a, shape_b, list(chk.problems)
-        return res.part_a, res.part_b, []
+        problems = list(chk.problems)
     except (RuntimeError, ValueError) as exc:
-        return shape_a, shape_b, [f"split failed: {exc}"]
+        problems = [f"split failed: {exc}"]
+    if not problems:
+        return res.part_a, res.part_b, []
+    if planar:  # the extended tool crossed other material of the two parts: build the joint locally
+        from .solids import local_planar_split
+
+        try:
+            res = local_planar_split(rz.geometry, shape_a, shape_b, union)
+            chk = check_split(res, shape_a, shape_b)
+            if not chk.problems:
+                rz.notes.append(f"built locally over the contact (the split by the extended surface failed: "
+                                f"{'; '.join(problems)})")
+                return res.part_a, res.part_b, []
+            problems += [f"local: {p}" for p in chk.problems]
+        except (RuntimeError, ValueError) as exc:
+            problems.append(f"local: {exc}")
+    return shape_a, shape_b, problems
 
 
 def _grown_polygon(site: JointSite, union) -> np.ndarray:

@@ -211,9 +211,18 @@ def objective(rows, faces, wrenches) -> float:
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
-                   refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS) -> Realisation:
+                   refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None) -> Realisation:
+    """``fixed_u``: the principal direction another joint between the same two parts already has
+    (Fig. 8: one u for all of them), instead of searching the tilt."""
     faces, wr = targets(site_cone, system, wrenches)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
+    fixed_tilt = None
+    if fixed_u is not None:
+        fu = np.asarray(fixed_u, float)
+        fixed_tilt = math.atan2(float(fu @ ps.tangent), float(fu @ ps.normal))
+        if abs(fixed_tilt) > math.radians(max_tilt_deg):
+            raise ValueError(f"the shared principal direction is {math.degrees(fixed_tilt):.1f} deg from this "
+                             f"contact's normal (more than {max_tilt_deg:g} deg)")
     margin = MARGIN_FRACTION * span if margin is None else margin
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
     radius = min(min_radius, MAX_RADIUS_FRACTION * span)
@@ -223,7 +232,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
 
     def evaluate(kind, z):
         evals[0] += 1
-        tilt = z[0]
+        tilt = z[0] if fixed_tilt is None else fixed_tilt
         if abs(tilt) > math.radians(max_tilt_deg) + 1e-12:
             return math.inf, None
         try:
@@ -262,7 +271,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
     found = None
     for kind in kinds:  # the simpler n-type first; a z-type only when it does better
-        rz = _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine)
+        rz = _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt)
         if rz is None:
             continue
         if found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3]):
@@ -272,6 +281,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
+    if fixed_tilt is not None:
+        z = np.concatenate([[fixed_tilt], z[1:]])
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
     params["tilt_deg"] = math.degrees(float(z[0]))
     rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows,
@@ -281,13 +292,14 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     return rz
 
 
-def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine):
-    """Grid over (tilt, widths, heights), then Nelder–Mead from the ``refine`` best points."""
+def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):
+    """Grid over (tilt, widths, heights), then Nelder–Mead from the ``refine`` best points
+    (the tilt only on the grid's one value when it is fixed)."""
     n_int = 4 if kind == N_TYPE else 5
     wmax = (span - (n_int - 2) * min_width) / 2
     if wmax <= min_width:
         return None
-    tilts = np.linspace(-tilt_max, tilt_max, 2 * grid + 1)
+    tilts = np.linspace(-tilt_max, tilt_max, 2 * grid + 1) if fixed_tilt is None else np.array([fixed_tilt])
     ws = np.linspace(min_width, wmax, grid)
     hs = np.linspace(-hmax, hmax, 2 * grid + 1)
     best = []
@@ -347,9 +359,17 @@ class PatchSite:
 
 def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, direction, alpha_deg: float | None,
                   n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9,
-                  wrenches=None, max_tilt_deg: float = 45.0, tilt_grid: int = 3) -> Realisation:
+                  wrenches=None, max_tilt_deg: float = 45.0, tilt_grid: int = 3, fixed_u=None) -> Realisation:
+    """``fixed_u``: as for :func:`realise_planar` (Fig. 8), the two tilts then follow from it."""
     faces, wr = targets(site_cone, system, wrenches)
     corner, e1, e2, l1, l2 = inscribed_rectangle(ps.polygon, ps.normal)
+    fixed = None
+    if fixed_u is not None:
+        fu = np.asarray(fixed_u, float)
+        un = float(fu @ ps.normal)
+        if un <= math.cos(math.radians(max_tilt_deg)) * np.linalg.norm(fu):
+            raise ValueError("the shared principal direction is too far from this contact's normal")
+        fixed = (math.atan(float(fu @ e1) / un), math.atan(float(fu @ e2) / un))
     span = min(l1, l2)
     margin = MARGIN_FRACTION * span if margin is None else margin
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
@@ -368,6 +388,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         evals[0] += 1
         inset, h = float(z[0]), float(z[1])
         t1, t2 = (float(z[2]), float(z[3])) if len(z) > 2 else (0.0, 0.0)
+        if fixed is not None:
+            t1, t2 = fixed
         if not (0 <= inset < 0.45) or abs(h) > hmax + 1e-12 or max(abs(t1), abs(t2)) > tmax:
             return math.inf, None
         o = corner + inset * (l1 * e1 + l2 * e2)
@@ -388,7 +410,7 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         dist = objective(rows, faces, wr)
         return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
-    tilts = [0.0] if tilt_grid <= 1 else list(np.linspace(-tmax, tmax, tilt_grid))
+    tilts = [0.0] if tilt_grid <= 1 or fixed is not None else list(np.linspace(-tmax, tmax, tilt_grid))
     cands = [(i, h, a, b) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12
              for a in tilts for b in tilts]
     if not cands:
@@ -405,6 +427,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         z = best_z
         v, info = evaluate(z)
     patch, pts, nrm, rows, dist, viol = info
+    if fixed is not None:
+        z = np.array([z[0], z[1], fixed[0], fixed[1]])
     params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2),
               "tilt1_deg": math.degrees(float(z[2])), "tilt2_deg": math.degrees(float(z[3]))}
     rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm, rows,

@@ -107,8 +107,12 @@ def bbox_corners(shape) -> np.ndarray:
 
 
 def distance(a, b) -> float:
+    """OCC's minimum distance; an error (not an OCC exception, which the callers would not
+    catch) when OCC finds none (seen on an empty joint-face compound)."""
     d = BRepExtrema_DistShapeShape(a, b)
     d.Perform()
+    if not d.IsDone() or d.NbSolution() == 0:
+        raise RuntimeError("OCC found no distance between the shapes")
     return d.Value()
 
 
@@ -198,6 +202,75 @@ def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05)
     z_range = frame_range(union, profile.frame.origin, profile.frame.ez, pad)
     face, surf = planar_joint_face(profile, z_range, pad)
     return face, surf
+
+
+def _prism(points_world, along) -> TopoDS_Shape:
+    """The closed polygon ``points_world`` extruded by the vector ``along``: a solid."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakePolygon
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.gp import gp_Vec
+
+    mk = BRepBuilderAPI_MakePolygon()
+    for p in points_world:
+        mk.Add(gp_Pnt(*map(float, p)))
+    mk.Close()
+    face = BRepBuilderAPI_MakeFace(mk.Wire(), True).Face()
+    return BRepPrimAPI_MakePrism(face, gp_Vec(*map(float, along))).Shape()
+
+
+def _bop(op_cls, a, b) -> TopoDS_Shape:
+    op = op_cls(a, b)
+    op.Build()
+    if not op.IsDone():
+        raise RuntimeError(f"{op_cls.__name__} failed")
+    return op.Shape()
+
+
+def local_planar_split(profile: PlanarProfile, shape_a, shape_b, union=None, pad_fraction: float = 0.05) -> SplitResult:
+    """The joint built inside the parallelogram over the contact only (x ∈ [0, a], heights within
+    the profile's range, through the thickness): there the union is redistributed — below the
+    profile to A, above it to B — and outside it nothing changes. The fallback for a contact
+    whose extended split tool crosses other material of the two parts (two contacts of one pair:
+    the line of one runs through the other, Fig. 8). Refused when A reaches above the contact
+    line or B below it inside the parallelogram (then "below the profile" is not A's side)."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+
+    union = fuse(shape_a, shape_b) if union is None else union
+    fr, a, b = profile.frame, profile.a, profile.b
+    lo, hi = profile.offset_range()
+    depth = 1.05 * max(abs(lo), abs(hi)) + 1e-3 * a
+    diag = float(np.linalg.norm(np.ptp(bbox_corners(union), axis=0)))
+    z0, z1 = frame_range(union, fr.origin, fr.ez, pad_fraction * diag)
+    along = (z1 - z0) * fr.ez
+
+    def box(y_lo, y_hi):
+        return _prism([fr.to_world(0.0, y_lo, z0), fr.to_world(a, b + y_lo, z0), fr.to_world(a, b + y_hi, z0),
+                       fr.to_world(0.0, y_hi, z0)], along)
+
+    whole, low = box(-depth, depth), box(-depth, 0.0)
+    va, vb = volume(shape_a), volume(shape_b)
+    a_in, a_low = volume(_bop(BRepAlgoAPI_Common, shape_a, whole)), volume(_bop(BRepAlgoAPI_Common, shape_a, low))
+    b_low = volume(_bop(BRepAlgoAPI_Common, shape_b, low))
+    if a_in - a_low > 1e-9 * va or b_low > 1e-9 * vb:
+        raise RuntimeError("the parts do not lie on either side of the contact line around it: no local joint")
+    tool, _ = planar_joint_face(profile, (z0, z1), pad_fraction * diag)
+    pieces = boolean(BRepAlgoAPI_Splitter(), [whole], [tool], 0.0)
+    parts = sub_shapes(pieces, TopAbs_SOLID) if pieces is not None else []
+    if len(parts) != 2:
+        raise RuntimeError(f"the joint surface cut its parallelogram into {len(parts)} pieces")
+    probe = fr.to_world(1e-3 * a, b / a * 1e-3 * a - 0.5 * depth, 0.5 * (z0 + z1))
+    below, above = parts if _inside(parts[0], probe) else parts[::-1]
+
+    def unified(shape):
+        uni = ShapeUpgrade_UnifySameDomain(shape, True, True, True)
+        uni.Build()
+        return uni.Shape()
+
+    new_a = unified(fuse(_bop(BRepAlgoAPI_Cut, shape_a, whole), _bop(BRepAlgoAPI_Common, union, below)))
+    new_b = unified(fuse(_bop(BRepAlgoAPI_Cut, shape_b, whole), _bop(BRepAlgoAPI_Common, union, above)))
+    na, nb = len(sub_shapes(new_a, TopAbs_SOLID)), len(sub_shapes(new_b, TopAbs_SOLID))
+    notes = [] if na == nb == 1 else [f"local joint gave {na} piece(s) for A and {nb} for B (expected 1 each)"]
+    return SplitResult(new_a, new_b, union, tool, na, nb, notes)
 
 
 def mortise_tenon_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05):

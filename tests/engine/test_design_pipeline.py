@@ -340,3 +340,24 @@ def test_sphere_is_designed_single_key_interlocking():
     for i, a in enumerate(names):
         for b in names[i + 1:]:
             assert common_volume(new[a], new[b]) <= 1e-9 * volume(new[a])
+
+
+def test_two_contacts_of_one_pair_share_one_u():
+    """Fig. 8: a bar across both pillars of a grounded U, overhanging to the right (not in
+    equilibrium). Both contacts join the same two parts, so both joints get one principal
+    direction u; the split by the extended surface crosses the other contact, so the joints are
+    built locally over their contacts. Verdicts on the solids."""
+    polys = {"u": [(-40, -10), (40, -10), (40, 10), (20, 10), (20, 0), (-20, 0), (-20, 10), (-40, 10)],
+             "bar": [(-30, 10), (130, 10), (130, 20), (-30, 20)]}
+    shapes = [(n, getattr(s, "wrapped", s)) for n, s in prisms_from_polygons(polys, 10.0)]
+    r = design_assembly(shapes=shapes, grounded=["u"], alpha_deg=ALPHA)
+    assert not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert len(r.joints) == 2 and not any(j.split_problems for j in r.joints)
+    u0, u1 = (np.asarray(j.realisation.u, float) for j in r.joints)
+    assert np.linalg.norm(u0 - u1) < 1e-9
+    new = dict(shapes) | r.parts
+    v0 = sum(volume(s) for _, s in shapes)
+    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
+    assert all(is_valid(s) for s in new.values())
+    assert common_volume(new["u"], new["bar"]) <= 1e-9 * volume(new["bar"])
