@@ -342,15 +342,24 @@ def test_sphere_is_designed_single_key_interlocking():
             assert common_volume(new[a], new[b]) <= 1e-9 * volume(new[a])
 
 
-def test_two_contacts_of_one_pair_share_one_u():
-    """Fig. 8: a bar across both pillars of a grounded U, overhanging to the right (not in
-    equilibrium). Both contacts join the same two parts, so both joints get one principal
-    direction u; the split by the extended surface crosses the other contact, so the joints are
-    built locally over their contacts. Verdicts on the solids."""
-    polys = {"u": [(-40, -10), (40, -10), (40, 10), (20, 10), (20, 0), (-20, 0), (-20, 10), (-40, 10)],
-             "bar": [(-30, 10), (130, 10), (130, 20), (-30, 20)]}
+TWO_CONTACT_PAIRS = {
+    # a bar across both pillars of a grounded U, overhanging to the right
+    "bridge": ({"u": [(-40, -10), (40, -10), (40, 10), (20, 10), (20, 0), (-20, 0), (-20, 10), (-40, 10)],
+                "bar": [(-30, 10), (130, 10), (130, 20), (-30, 20)]}, "u", "bar"),
+    # a block on a step's tread and against its riser (the contacts meet at a corner), overhanging left
+    "corner": ({"step": [(0, -10), (40, -10), (40, 10), (20, 10), (20, 0), (0, 0)],
+                "block": [(-30, 0), (20, 0), (20, 20), (-30, 20)]}, "step", "block"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(TWO_CONTACT_PAIRS))
+def test_two_contacts_of_one_pair_share_one_u(case):
+    """Fig. 8: both contacts join the same two parts (not in equilibrium), so both joints get one
+    principal direction u; the split by the extended surface crosses the other contact, so the
+    joints are built locally over their contacts. Verdicts on the solids."""
+    polys, ground, other = TWO_CONTACT_PAIRS[case]
     shapes = [(n, getattr(s, "wrapped", s)) for n, s in prisms_from_polygons(polys, 10.0)]
-    r = design_assembly(shapes=shapes, grounded=["u"], alpha_deg=ALPHA)
+    r = design_assembly(shapes=shapes, grounded=[ground], alpha_deg=ALPHA)
     assert not r.equilibrium_before
     assert r.equilibrium_after and r.assemblable_after, r.summary()
     assert len(r.joints) == 2 and not any(j.split_problems for j in r.joints)
@@ -360,4 +369,4 @@ def test_two_contacts_of_one_pair_share_one_u():
     v0 = sum(volume(s) for _, s in shapes)
     assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
     assert all(is_valid(s) for s in new.values())
-    assert common_volume(new["u"], new["bar"]) <= 1e-9 * volume(new["bar"])
+    assert common_volume(new[ground], new[other]) <= 1e-9 * volume(new[other])
