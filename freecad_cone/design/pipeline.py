@@ -458,6 +458,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                         rz.notes.append(f"first realisation not buildable ({'; '.join(problems)}); "
                                         f"realised again with margin {RETRY_MARGIN:g} x span")
                         problems = []
+                    elif planar:
+                        t0 = time.perf_counter()
+                        new_a, new_b, problems = _split_locally(rz, current[a], current[b], union, problems)
+                        times["solids"] += time.perf_counter() - t0
                 if not problems:
                     current[a], current[b] = new_a, new_b
                     shared_u.setdefault((a, b), np.asarray(rz.u, float))
@@ -605,20 +609,25 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
         problems = [f"split failed: {exc}"]
     if not problems:
         return res.part_a, res.part_b, []
-    if planar:  # the extended tool crossed other material of the two parts: build the joint locally
-        from .solids import local_planar_split
-
-        try:
-            res = local_planar_split(rz.geometry, shape_a, shape_b, union)
-            chk = check_split(res, shape_a, shape_b)
-            if not chk.problems:
-                rz.notes.append(f"built locally over the contact (the split by the extended surface failed: "
-                                f"{'; '.join(problems)})")
-                return res.part_a, res.part_b, []
-            problems += [f"local: {p}" for p in chk.problems]
-        except (RuntimeError, ValueError) as exc:
-            problems.append(f"local: {exc}")
     return shape_a, shape_b, problems
+
+
+def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str]):
+    """The last resort for a 2D joint (after the retry with a wider margin): build it inside the
+    parallelogram over its contact, where the extended split tool crossed other material of the
+    two parts (two contacts of one pair, Fig. 8)."""
+    from .solids import check_split, local_planar_split
+
+    try:
+        res = local_planar_split(rz.geometry, shape_a, shape_b, union)
+        chk = check_split(res, shape_a, shape_b)
+        if not chk.problems:
+            rz.notes.append(f"built locally over the contact (the split by the extended surface failed: "
+                            f"{'; '.join(problems)})")
+            return res.part_a, res.part_b, []
+        return shape_a, shape_b, problems + [f"local: {p}" for p in chk.problems]
+    except (RuntimeError, ValueError) as exc:
+        return shape_a, shape_b, problems + [f"local: {exc}"]
 
 
 def _grown_polygon(site: JointSite, union) -> np.ndarray:

@@ -371,7 +371,8 @@ def fuse(a, b) -> TopoDS_Shape:
 
     OCC's fuse sometimes returns an empty shape for solids that share sub-shapes with other
     solids split before (a sphere's pieces share its edges; seen on the 6-part sphere): then the
-    union is built again from copies, and a union whose volume is not the sum is an error."""
+    union is built again from copies, and a union whose volume is not the sum is an error. Faces
+    are merged only when that keeps the volume."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 
     want = volume(a) + volume(b)
@@ -379,12 +380,13 @@ def fuse(a, b) -> TopoDS_Shape:
         x, y = (a, b) if attempt == 0 else (BRepBuilderAPI_Copy(a).Shape(), BRepBuilderAPI_Copy(b).Shape())
         op = BRepAlgoAPI_Fuse(x, y)
         op.Build()
-        if not op.IsDone():
+        if not op.IsDone() or abs(volume(op.Shape()) - want) > 1e-6 * want:
             continue
         uni = ShapeUpgrade_UnifySameDomain(op.Shape(), True, True, True)
         uni.Build()
-        if abs(volume(uni.Shape()) - want) <= 1e-6 * want:
-            return uni.Shape()
+        # merging B-spline faces moves the volume a little (1.3e-6 relative on the 30° tower; the
+        # realiser's sections and distances want the merged faces), an error of the merge more
+        return uni.Shape() if abs(volume(uni.Shape()) - want) <= 1e-5 * want else op.Shape()
     raise RuntimeError("fuse failed: OCC's union of the two parts is not a solid of their total volume")
 
 

@@ -103,9 +103,10 @@ def test_unknown_joint_type_is_refused():
 
 @pytest.fixture(scope="module")
 def towers():
+    """MOCCA Fig. 19's three leans, one block per course (6 blocks on a grounded base)."""
     out = {}
-    for tilt in (15.0, 25.0):
-        shapes = prisms_from_polygons(DS.leaning_tower(4, tilt), 10.0)
+    for tilt in (10.0, 20.0, 30.0):
+        shapes = prisms_from_polygons(DS.leaning_tower(6, tilt), 10.0)
         out[tilt] = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=ALPHA)
     return out
 
@@ -119,10 +120,9 @@ def test_leaning_towers_are_designed_into_equilibrium(towers):
 
 def test_joints_grow_sharper_with_the_lean(towers):
     """MOCCA Fig. 19: a steeper tower needs sharper joints (smaller realised cones)."""
-    c15 = sorted(j.half_angle_deg for j in towers[15.0].joints)
-    c25 = sorted(j.half_angle_deg for j in towers[25.0].joints)
-    assert c25[0] < c15[0]
-    assert sum(c25) < sum(c15)
+    cones = {t: sorted(j.half_angle_deg for j in r.joints) for t, r in towers.items()}
+    assert cones[30.0][0] < cones[20.0][0] < cones[10.0][0]
+    assert sum(cones[30.0]) < sum(cones[20.0]) < sum(cones[10.0])
 
 
 def test_scarecrow_arms_get_hooks():
