@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ModelError
 from ..model import Assembly
 from ..motion import shapes as S
-from ..motion.analysis import assemblability, is_interlocking, support_free_stages
+from ..motion.analysis import assemblability, interlocking_held, is_interlocking, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density
@@ -180,10 +180,8 @@ def _interlocking_sequence(structure: Structure, order: list[str], key: str) -> 
 
 def _held(structure: Structure, key: str | None) -> list[str]:
     """The parts held for the statics: none beyond the grounded ones, or for an interlocking
-    design the key and the base (is_interlocking's convention)."""
-    if key is None:
-        return []
-    return [key] + ([] if structure.grounded else [n for n in structure.names if n != key][:1])
+    design those of the interlocking test."""
+    return [] if key is None else interlocking_held(structure, key)
 
 
 def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_deg=None, support_free=False,
@@ -354,6 +352,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     planar = axis is not None and abs(g @ axis) < 1e-9
     if not structure.contacts:
         raise ModelError("the parts do not touch: no contact to turn into a joint")
+    if mortise_tenon and not planar:
+        raise ModelError("the mortise-and-tenon variant is built for planar assemblies only")
 
     held = _held(structure, key)
     t0 = time.perf_counter()
@@ -494,8 +494,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 lower[j.site.index] = realised_cone_box(j.realisation.rows, j.realisation.normals, j.required, system)
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")
     if mortise_tenon:
-        if not planar:
-            raise ModelError("the mortise-and-tenon variant is built for planar assemblies only")
         t0 = time.perf_counter()
         best = _mortise_tenon_variant(best, original, seq, structure, dens, axis, g, lateral_deg, support_free, key)
         times["solids"] += time.perf_counter() - t0

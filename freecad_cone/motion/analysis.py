@@ -134,6 +134,12 @@ def assemblability(structure: Structure, sequence: Sequence[str] | None = None,
     return out
 
 
+def interlocking_held(structure: Structure, key: str) -> list[str]:
+    """The parts held in the interlocking test (see :func:`is_interlocking`): the key, and without
+    grounded parts also the first other part of the sequence."""
+    return [key] + ([] if structure.grounded else [n for n in structure.names if n != key][:1])
+
+
 def is_interlocking(structure: Structure, key: str, planar: bool = False) -> bool:
     """Single-key interlocking (MOCCA §7): with the key held, no other part moves.
 
@@ -146,10 +152,7 @@ def is_interlocking(structure: Structure, key: str, planar: bool = False) -> boo
     """
     if key not in structure.names:
         raise ModelError(f"key '{key}' is not a part of the assembly")
-    held = [key]
-    if not structure.grounded:
-        held += [n for n in structure.names if n != key][:1]
-    system = StaticSystem(structure.with_fixed(held), planar=planar)
+    system = StaticSystem(structure.with_fixed(interlocking_held(structure, key)), planar=planar)
     if system.nv == 0:
         return True
     if not system.motion(system.push_apart_vector(), system.push_apart_reference_energy()).equilibrium:
