@@ -423,7 +423,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 else:
                     ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
                 opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
-                        else {"n_samples": samples_3d})
+                        else {"n_samples": samples_3d, "kinds": kinds})
                 # a part held by this joint alone may come out along the joint's own u, whatever
                 # the kinematic design's direction (its box model cannot tell which way a hook opens)
                 direction = None if b in lone else kin.directions.get(b)

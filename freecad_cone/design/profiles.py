@@ -26,6 +26,12 @@ bicubic polynomial interpolating a 4 × 4 grid of heights (at 0, l/3, 2l/3, l in
 the middle four h, the others 0) — a single Bézier patch whose control net is obtained by
 inverting the Bernstein collocation matrix; outside the rectangle the contact stays planar. With
 those heights the patch is h·(81/4)·s(1−s)·t(1−t) (s, t ∈ [0, 1]), zero on the rectangle's boundary.
+
+3D z-type joint (our extension; the paper builds 3D n-type joints only): the same 4 × 4 grid with
+the middle row s = 1/3 at h1 and s = 2/3 at −h2 (``axis`` 0; axis 1 the same along t): the 2D
+z-type's two opposite bumps across the rectangle, ridge and valley running along the other side.
+It is φ(s)·(9/2)·t(1−t) with φ the cubic through (0, 0), (1/3, h1), (2/3, −h2), (1, 0): still one
+Bézier patch, zero on the boundary, so it is built and split exactly like the n-type.
 """
 
 from __future__ import annotations
@@ -287,6 +293,18 @@ def interpolation_heights_n(h: float) -> np.ndarray:
     return H
 
 
+def interpolation_heights_z(h1: float, h2: float, axis: int = 0) -> np.ndarray:
+    """The 16 interpolation heights of the 3D z-type joint: along ``axis`` (0: s, 1: t) the middle
+    two rows at h1 and −h2, the boundary 0."""
+    H = np.zeros((4, 4))
+    H[1, 1:3], H[2, 1:3] = h1, -h2
+    if axis == 1:
+        H = H.T
+    elif axis != 0:
+        raise ValueError(f"z-type patch axis must be 0 or 1, not {axis!r}")
+    return H
+
+
 @dataclass
 class BicubicPatch:
     """Height field z = Σ P_ij B_i(s) B_j(t) along u over origin + s·l1·e1 + t·l2·e2, s, t ∈ [0, 1].
@@ -322,6 +340,10 @@ class BicubicPatch:
     @classmethod
     def n_type(cls, origin, e1, e2, l1, l2, h, direction=None) -> BicubicPatch:
         return cls(origin, e1, e2, l1, l2, interpolation_heights_n(h), direction)
+
+    @classmethod
+    def z_type(cls, origin, e1, e2, l1, l2, h1, h2, axis: int = 0, direction=None) -> BicubicPatch:
+        return cls(origin, e1, e2, l1, l2, interpolation_heights_z(h1, h2, axis), direction)
 
     @property
     def plane_normal(self) -> np.ndarray:

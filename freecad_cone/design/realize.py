@@ -11,17 +11,20 @@ its flat ends at least ``margin`` inside the union of the two parts (the paper's
 to the union's boundary, Fig. 14) and every profile interval at least ``min_width`` wide.
 
 Each distance is a non-negative least-squares problem with 3 (2D) or 6 (3D) rows and ~50/200
-columns: ``scipy.optimize.nnls`` (Lawson–Hanson active set) solves it exactly in microseconds,
-where setting up an osqp problem per distance would cost more than the solve; that is why it is
-used here instead of osqp. f̂_k are the unit face normals, so every face counts alike.
+columns: ``scipy.optimize.nnls`` (Lawson–Hanson active set) solves it exactly in ~0.1 ms, where
+setting up an osqp problem per distance would cost more than the solve; that is why it is used
+here instead of osqp. The realiser re-solves the same right-hand sides for thousands of nearby
+candidates, so :class:`cone_projection.ConeDistances` first tries every right-hand side's previous
+active set, all at once, and proves it optimal by the KKT conditions (6× faster; nnls only for
+the rest). f̂_k are the unit face normals, so every face counts alike.
 
 Search (the paper: "try as many initial values as possible"): a grid over Φ — the tilt of the
 principal direction u from the contact normal, the widths and the heights — with the
 constraints as penalties, then Nelder–Mead from the best few grid points.
 
-2D joints are n- or z-type profiles (:class:`profiles.PlanarProfile`); 3D joints the n-type
-bicubic patch over a rectangle inscribed in the contact (:class:`profiles.BicubicPatch`), with
-u the contact normal and parameters (inset, h).
+2D joints are n- or z-type profiles (:class:`profiles.PlanarProfile`); 3D joints the n- or
+z-type bicubic patch over a rectangle inscribed in the contact (:class:`profiles.BicubicPatch`),
+with parameters (inset, h) or (inset, h1, h2, axis) and u the contact normal tilted by two angles.
 """
 
 from __future__ import annotations
@@ -30,11 +33,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linprog, minimize, nnls
+from scipy.optimize import linprog, minimize
 from scipy.spatial import cKDTree
 
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D, generalized_normals, planar_generalized_normals
 from ..motion.equilibrium import StaticSystem
+from .cone_projection import ConeDistances
 from .kinematic import SiteCone
 from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, PlanarProfile, inscribed_rectangle
 
@@ -66,7 +70,7 @@ def _sharpness(normals, e, u) -> float:
 @dataclass
 class Realisation:
     site_index: int
-    kind: str  # "n" | "z" | "patch-n"
+    kind: str  # "n" | "z" | "patch-n" | "patch-z"
     params: dict
     u: np.ndarray
     distance: float  # Σ_k dist (Eq. 18) at the optimum
@@ -107,12 +111,6 @@ class BoundaryDistance:
 
 def _unit_rows(f: np.ndarray) -> np.ndarray:
     return f / np.linalg.norm(f, axis=1, keepdims=True)
-
-
-def cone_distance(rows: np.ndarray, faces: np.ndarray) -> float:
-    """Σ_k min_{λ ≥ 0} ‖f_k − rowsᵀ λ‖² (Eq. 19) for unit ``faces``."""
-    a = rows.T
-    return float(sum(nnls(a, f)[1] ** 2 for f in faces))
 
 
 def _lp_max(obj, a_ub, a_eq, n) -> float | None:
@@ -183,7 +181,7 @@ def _profile_samples(profile: PlanarProfile, n: int):
 
 
 def targets(site_cone: SiteCone, system: StaticSystem, wrenches=None) -> tuple[np.ndarray, np.ndarray]:
-    """Unit face normals of V̄ and unit wrenches the joint must carry (see :func:`objective`)."""
+    """Unit face normals of V̄ and unit wrenches the joint must carry (see :class:`Objective`)."""
     faces = _unit_rows(site_cone.face_rows(system))
     ws = [w for w in (wrenches or []) if np.linalg.norm(w) > 1e-9]
     if not ws:
@@ -196,16 +194,25 @@ def targets(site_cone: SiteCone, system: StaticSystem, wrenches=None) -> tuple[n
     return faces, _unit_rows(np.vstack([ws, np.array(around)]))
 
 
-def objective(rows, faces, wrenches) -> float:
+class Objective:
     """Eq. 18 on V̄'s faces, plus the same distance for the wrenches the kinematic design routes
     through the joint; when there are wrenches, the faces only break ties (weight :data:`FACE_WEIGHT`).
 
     Beyond the paper: equilibrium needs V ⊆ V̄ only in the directions the loads use. A joint family
     may be unable to contain a face of V̄ (a box in motion space) yet carry the actual wrench —
     e.g. a hook's pull comes with a lift, while V̄'s rotational face asks for a pure pull. With the
-    wrenches in cone(N), the kinematic design's forces balance the loads on the realised joints."""
-    d = cone_distance(rows, faces)
-    return FACE_WEIGHT * d + cone_distance(rows, wrenches) if len(wrenches) else d
+    wrenches in cone(N), the kinematic design's forces balance the loads on the realised joints.
+
+    One instance per joint search: the distances are warm-started from the previous candidate's."""
+
+    def __init__(self, faces, wrenches):
+        self.faces, self.wrenches = faces, wrenches
+        self._faces, self._wrenches = ConeDistances(), ConeDistances()
+
+    def __call__(self, rows) -> float:
+        a = rows.T
+        d = self._faces(a, self.faces)
+        return FACE_WEIGHT * d + self._wrenches(a, self.wrenches) if len(self.wrenches) else d
 
 
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
@@ -215,6 +222,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt."""
     faces, wr = targets(site_cone, system, wrenches)
+    objective = Objective(faces, wr)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
     fixed_tilt = None
     if fixed_u is not None:
@@ -263,7 +271,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         if alpha_deg is not None:
             viol += float(np.sum(np.clip(sin_a - nrm @ ee, 0, None) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
-        dist = objective(rows, faces, wr)
+        dist = objective(rows)
         score = dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
         return score, (prof, pts, nrm, rows, dist, viol)
 
@@ -359,9 +367,13 @@ class PatchSite:
 
 def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, direction, alpha_deg: float | None,
                   n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9,
-                  wrenches=None, max_tilt_deg: float = 45.0, tilt_grid: int = 3, fixed_u=None) -> Realisation:
-    """``fixed_u``: as for :func:`realise_planar` (Fig. 8), the two tilts then follow from it."""
+                  wrenches=None, max_tilt_deg: float = 45.0, tilt_grid: int = 3, fixed_u=None,
+                  kinds=(N_TYPE, Z_TYPE)) -> Realisation:
+    """``fixed_u``: as for :func:`realise_planar` (Fig. 8), the two tilts then follow from it.
+    ``kinds``: the n-type patch first; the z-type patch (both orientations) only when the n-type
+    does not meet V̄ or its constraints — as in 2D."""
     faces, wr = targets(site_cone, system, wrenches)
+    objective = Objective(faces, wr)
     corner, e1, e2, l1, l2 = inscribed_rectangle(ps.polygon, ps.normal)
     fixed = None
     if fixed_u is not None:
@@ -381,58 +393,84 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     m = max(2, int(round(math.sqrt(n_samples))))
     st = np.linspace(0, 1, m)
     S, T = (g.ravel() for g in np.meshgrid(st, st, indexing="ij"))
-
+    inner = (S > 0) & (S < 1) & (T > 0) & (T < 1)
     tmax = math.radians(max_tilt_deg)
 
-    def evaluate(z):
+    def evaluate(kind, axis, z):
+        """z: (inset, h, tilt1, tilt2) for the n-type, (inset, h1, h2, tilt1, tilt2) for the z-type."""
         evals[0] += 1
-        inset, h = float(z[0]), float(z[1])
-        t1, t2 = (float(z[2]), float(z[3])) if len(z) > 2 else (0.0, 0.0)
-        if fixed is not None:
-            t1, t2 = fixed
-        if not (0 <= inset < 0.45) or abs(h) > hmax + 1e-12 or max(abs(t1), abs(t2)) > tmax:
+        inset, hs = float(z[0]), [float(v) for v in z[1:-2]]
+        t1, t2 = (float(z[-2]), float(z[-1])) if fixed is None else fixed
+        if not (0 <= inset < 0.45) or max(map(abs, hs)) > hmax + 1e-12 or max(abs(t1), abs(t2)) > tmax:
             return math.inf, None
         o = corner + inset * (l1 * e1 + l2 * e2)
         d = ps.normal + math.tan(t1) * e1 + math.tan(t2) * e2  # tilted principal direction: a 3D hook
+        a1, a2 = (1 - 2 * inset) * l1, (1 - 2 * inset) * l2
         try:
-            patch = BicubicPatch.n_type(o, e1, e2, (1 - 2 * inset) * l1, (1 - 2 * inset) * l2, h, d)
+            patch = (BicubicPatch.n_type(o, e1, e2, a1, a2, hs[0], d) if kind == N_TYPE
+                     else BicubicPatch.z_type(o, e1, e2, a1, a2, hs[0], hs[1], axis, d))
         except ValueError:
             return math.inf, None
         pts, nrm = patch.point(S, T), patch.normal(S, T)
         viol = 0.0
         d = ps.boundary(pts)
-        inner = (S > 0) & (S < 1) & (T > 0) & (T < 1)
         viol += float(np.sum(np.clip(margin - d[inner], 0, None) ** 2)) / span ** 2
         ee = patch.u if e is None else e
         if alpha_deg is not None:
             viol += float(np.sum(np.clip(sin_a - nrm @ ee, 0, None) ** 2))
         rows = np.vstack([generalized_normals(pts, nrm, system.ref, system.scale), flat_rows])
-        dist = objective(rows, faces, wr)
+        dist = objective(rows)
         return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
-    tilts = [0.0] if tilt_grid <= 1 or fixed is not None else list(np.linspace(-tmax, tmax, tilt_grid))
-    cands = [(i, h, a, b) for i in np.linspace(0.02, 0.3, 4) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12
-             for a in tilts for b in tilts]
-    if not cands:
+    found = None
+    for kind in kinds:
+        for axis in ((0,) if kind == N_TYPE else (0, 1)):
+            rz = _search_patch(kind, axis, evaluate, hmax, grid, tmax, tilt_grid if fixed is None else 1)
+            if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
+                found = rz
+        if found is not None and found[3][4] <= GOOD_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
+            break
+    if found is None:
         raise ValueError("contact too thin for a patch joint")
-    scored = [(evaluate(np.array(c)), np.array(c)) for c in cands]
-    scored.sort(key=lambda r: _rank(r[0][0], r[0][1]))
-    (best_v, _), best_z = scored[0]
-    scale = np.array([1.0, max(hmax, 1e-9), tmax, tmax])
-    res = minimize(lambda y: evaluate(y * scale)[0], best_z / scale, method="Nelder-Mead",
-                   options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 300})
-    z = res.x * scale if res.fun <= best_v else best_z
-    v, info = evaluate(z)
-    if info is None or _rank(v, info) > _rank(best_v, scored[0][0][1]):
-        z = best_z
-        v, info = evaluate(z)
-    patch, pts, nrm, rows, dist, viol = info
+    v, (kind, axis), z, (patch, pts, nrm, rows, dist, viol) = found
     if fixed is not None:
-        z = np.array([z[0], z[1], fixed[0], fixed[1]])
-    params = {"inset": float(z[0]), "h": float(z[1]), "l1": float(patch.l1), "l2": float(patch.l2),
-              "tilt1_deg": math.degrees(float(z[2])), "tilt2_deg": math.degrees(float(z[3]))}
-    rz = Realisation(-1, "patch-n", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm, rows,
-                     evals[0])
+        z = np.concatenate([z[:-2], fixed])
+    params = {"inset": float(z[0]), "l1": float(patch.l1), "l2": float(patch.l2),
+              "tilt1_deg": math.degrees(float(z[-2])), "tilt2_deg": math.degrees(float(z[-1]))}
+    if kind == N_TYPE:
+        params["h"] = float(z[1])
+    else:
+        params.update(h1=float(z[1]), h2=float(z[2]), axis=int(axis))
+    rz = Realisation(-1, f"patch-{kind}", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm,
+                     rows, evals[0])
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
+
+
+def _search_patch(kind, axis, evaluate, hmax, grid, tmax, tilt_grid):
+    """Grid over (inset, heights, tilts), then Nelder–Mead from the best point. The z-type's grid
+    is coarser in the heights (two of them) and untilted; Nelder–Mead still moves the tilts."""
+    tilts = [0.0] if tilt_grid <= 1 or kind == Z_TYPE else list(np.linspace(-tmax, tmax, tilt_grid))
+    if kind == N_TYPE:
+        heights = [(h,) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12]
+        insets = np.linspace(0.02, 0.3, 4)
+    else:
+        hz = np.linspace(-hmax, hmax, 5)
+        heights = [(h1, h2) for h1 in hz for h2 in hz if abs(h1) + abs(h2) > 1e-12]
+        insets = np.linspace(0.02, 0.3, 3)
+    cands = [(i, *h, a, b) for i in insets for h in heights for a in tilts for b in tilts]
+    if not cands:
+        return None
+    scored = [(evaluate(kind, axis, np.array(c)), np.array(c)) for c in cands]
+    scored.sort(key=lambda r: _rank(r[0][0], r[0][1]))
+    (best_v, best_info), best_z = scored[0]
+    scale = np.array([1.0] + [max(hmax, 1e-9)] * (len(best_z) - 3) + [tmax, tmax])
+    res = minimize(lambda y: evaluate(kind, axis, y * scale)[0], best_z / scale, method="Nelder-Mead",
+                   options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 300})
+    z = res.x * scale if res.fun <= best_v else best_z
+    v, info = evaluate(kind, axis, z)
+    if info is None or _rank(v, info) > _rank(best_v, best_info):
+        z = best_z
+        v, info = evaluate(kind, axis, z)
+    return v, (kind, axis), z, info

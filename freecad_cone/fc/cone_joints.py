@@ -197,7 +197,7 @@ def _group_of(asm):
 def _add_props(feat):
     for kind, name, doc in (
         ("App::PropertyLinkGlobal", "SourcePart", "the original part this solid replaces (kept, hidden)"),
-        ("App::PropertyStringList", "JointTypes", "type of each cone joint of this part (n, z, patch-n)"),
+        ("App::PropertyStringList", "JointTypes", "type of each cone joint of this part (n, z, patch-n, patch-z)"),
         ("App::PropertyString", "JointParams", "this part's cone joints as JSON: parts, type, u, params, realized"),
         ("App::PropertyFloatList", "RealizedHalfAngles", "realised disassembly cone half-angle of each joint (deg)"),
     ):

@@ -115,9 +115,14 @@ class _FaceSampler:
         return np.array([p.X(), p.Y(), p.Z()]), (-nv if self.flip else nv), jac
 
 
-def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: float, diag: float):
-    """Area contact involving a curved face, by sampling the smaller face and projecting onto the other."""
-    swap = fb.area < fa.area
+def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: float, diag: float,
+                   shared: bool = False):
+    """Area contact involving a curved face, by sampling the smaller face and projecting onto the other.
+
+    ``shared``: A's and B's faces are one face of the B-rep (``IsSame``, as the two pieces of a
+    split share the cut face), so the contact is exactly that face: it is sampled without the
+    projections, which are most of the cost."""
+    swap = fb.area < fa.area and not shared
     src, dst = (fb, fa) if swap else (fa, fb)
     s_src, s_dst = _FaceSampler(src.face), _FaceSampler(dst.face)
     umin, umax, vmin, vmax = BRepTools.UVBounds_s(src.face)
@@ -126,8 +131,8 @@ def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: f
         if not s_src.inside(u, v):
             return None
         pnj = s_src.point_normal_jacobian(u, v)
-        if pnj is None:
-            return None
+        if pnj is None or shared:
+            return pnj
         p, n, jac = pnj
         uu, vv, gap = s_dst.project(p, tol)
         if gap > tol:
@@ -142,7 +147,7 @@ def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: f
     # a coarse pass first: faces that only meet along an edge (most candidate pairs) are rejected
     # cheaply. A contact patch smaller than a coarse cell of the smaller face would be missed.
     coarse = [(u, v) for u in np.linspace(umin, umax, COARSE) for v in np.linspace(vmin, vmax, COARSE)]
-    if not any(touching(u, v) is not None for u, v in coarse):
+    if not shared and not any(touching(u, v) is not None for u, v in coarse):
         return None
     m = max(12, int(math.ceil(math.sqrt(4 * samples))))
     du, dv = (umax - umin) / (m - 1), (vmax - vmin) / (m - 1)

@@ -170,12 +170,28 @@ def largest_circular_cone(normals) -> CircularCone:
         n = np.column_stack([n, np.zeros(len(n))])
     k = len(n)
     res = QP(sp.eye(3, format="csc"), np.zeros(3), sp.csc_matrix(n), np.ones(k), np.full(k, np.inf)).solve()
-    if res.solved and np.all(np.isfinite(res.x)) and np.linalg.norm(res.x) < 1e8:
-        axis = res.x / np.linalg.norm(res.x)
+    x = res.x if res.solved else _min_norm_polish(n, res.x)
+    if x is not None and np.all(np.isfinite(x)) and 0 < np.linalg.norm(x) < 1e8:
+        axis = x / np.linalg.norm(x)
         s = float(np.min(n @ axis))  # the exact max-min value along this axis
         if s > 0:
             return CircularCone(axis, float(np.degrees(np.arcsin(min(1.0, s)))), True)
     return CircularCone(None, 0.0, _has_nonzero_direction(n))
+
+
+def _min_norm_polish(n: np.ndarray, x0) -> np.ndarray | None:
+    """min ‖x‖² s.t. n x ≥ 1 by SLSQP from osqp's last iterate, when osqp stopped at its iteration
+    limit: that happens on dense samples of a smooth joint (hundreds of nearly active rows, e.g. a
+    3D z-type patch). Any axis gives a valid (smaller) cone, so this only sharpens the answer."""
+    from scipy.optimize import minimize
+
+    if x0 is None or not np.all(np.isfinite(x0)):
+        return None
+    r = minimize(lambda x: x @ x, x0, jac=lambda x: 2 * x, method="SLSQP",
+                 constraints=[{"type": "ineq", "fun": lambda x: n @ x - 1.0, "jac": lambda x: n}],
+                 options={"maxiter": 500, "ftol": 1e-14})
+    cands = [x for x in (r.x, x0) if np.all(np.isfinite(x)) and np.linalg.norm(x) > 0]
+    return max(cands, key=lambda x: float(np.min(n @ (x / np.linalg.norm(x)))), default=None)
 
 
 def _has_nonzero_direction(n: np.ndarray) -> bool:

@@ -218,8 +218,13 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
                 continue
             fa_list = infos.setdefault(i, _face_infos(sa))
             fb_list = infos.setdefault(j, _face_infos(sb))
-            for fa in fa_list:
-                for fb in fb_list:
+            # a face the two shapes share (both pieces of a split keep the cut face) is their whole
+            # contact there: no other face of the other shape can overlap it in area
+            same = {(ka, kb) for ka, fa in enumerate(fa_list) for kb, fb in enumerate(fb_list)
+                    if fa.face.IsSame(fb.face)}
+            taken_a, taken_b = {ka for ka, _ in same}, {kb for _, kb in same}
+            for ka, fa in enumerate(fa_list):
+                for kb, fb in enumerate(fb_list):
                     if not _overlap(fa.box, fb.box, report_gap):
                         continue
                     if fa.plane is not None and fb.plane is not None:
@@ -227,9 +232,12 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
                             continue
                         res = occ.planar_contact(fa, fb, tol, report_gap, min_area)
                     else:
+                        shared = (ka, kb) in same
+                        if not shared and (ka in taken_a or kb in taken_b):
+                            continue
                         if not _overlap(fa.box, fb.box, tol):
                             continue
-                        res = occ.curved_contact(fa, fb, tol, cos_tol, samples, min_area, diag)
+                        res = occ.curved_contact(fa, fb, tol, cos_tol, samples, min_area, diag, shared)
                     if res is None:
                         continue
                     if isinstance(res, str):

@@ -370,3 +370,25 @@ def test_two_contacts_of_one_pair_share_one_u(case):
     assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
     assert all(is_valid(s) for s in new.values())
     assert common_volume(new[ground], new[other]) <= 1e-9 * volume(new[other])
+
+
+def test_3d_z_type_patch_joint_holds_the_diagonal_overhang():
+    """joint_type="z" in 3D: the overhanging box is held by a z-type patch (a ridge and a valley)
+    and still comes out within a cone of at least α; the realised cone from dense samples agrees
+    with the cone measured on the solids."""
+    from freecad_cone.motion.samples import box
+
+    shapes = [("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))]
+    r = design_assembly(shapes=shapes, grounded=["g"], alpha_deg=ALPHA, joint_type="z")
+    assert not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    (j,) = r.joints
+    assert j.realisation.kind == "patch-z" and not j.split_problems
+    p = j.realisation.params
+    assert p["axis"] in (0, 1) and max(abs(p["h1"]), abs(p["h2"])) > 1.0
+    cone = r.disassembly_after["a"]
+    assert ALPHA <= cone["half_angle_deg"] < 45.0
+    assert j.half_angle_deg == pytest.approx(cone["half_angle_deg"], abs=1.0)
+    v0 = sum(volume(s.wrapped) for _, s in shapes)
+    assert abs(sum(volume(s) for s in r.parts.values()) - v0) <= 1e-6 * v0
+    assert common_volume(r.parts["g"], r.parts["a"]) < 1e-9 * v0

@@ -152,3 +152,37 @@ def test_tilted_patch_normals_are_exact_and_its_boundary_stays_in_the_plane():
     assert np.allclose(p.point(np.ones(7), edge)[:, 2], 0.0, atol=1e-12)
     with pytest.raises(ValueError, match="too close to the contact plane"):
         BicubicPatch.n_type([0, 0, 0], [1, 0, 0], [0, 1, 0], 20.0, 10.0, 3.0, [1.0, 0.0, 0.1])
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_z_type_patch_interpolates_and_is_the_closed_form_ridge_and_valley(axis):
+    """3D z-type patch (our extension): heights h1, −h2 on the middle rows of the 4 × 4 grid give
+    φ(s)·(9/2)·t(1−t), φ the cubic through (0, 0), (1/3, h1), (2/3, −h2), (1, 0); axis 1 swaps s and t."""
+    h1, h2, l1, l2 = 2.0, 1.5, 8.0, 6.0
+    p = BicubicPatch.z_type([1, 1, 0], X, Y, l1, l2, h1, h2, axis)
+    g = np.linspace(0, 1, 4)
+    S, T = np.meshgrid(g, g, indexing="ij")
+    expect = np.zeros((4, 4))
+    expect[1, 1:3], expect[2, 1:3] = h1, -h2
+    if axis == 1:
+        expect = expect.T
+    assert p.height(S.ravel(), T.ravel()).reshape(4, 4) == pytest.approx(expect, abs=1e-12)
+    rng = np.random.default_rng(1)
+    s, t = rng.random(50), rng.random(50)
+    a, b = (s, t) if axis == 0 else (t, s)
+    # Lagrange cubic through the four nodes
+    phi = (h1 * a * (a - 2 / 3) * (a - 1) / ((1 / 3) * (-1 / 3) * (-2 / 3))
+           - h2 * a * (a - 1 / 3) * (a - 1) / ((2 / 3) * (1 / 3) * (-1 / 3)))
+    assert p.height(s, t) == pytest.approx(phi * 4.5 * b * (1 - b), abs=1e-12)
+    edge = np.linspace(0, 1, 9)
+    for ss, tt in ((edge, 0 * edge), (edge, 0 * edge + 1), (0 * edge, edge), (0 * edge + 1, edge)):
+        assert np.allclose(p.height(ss, tt), 0.0, atol=1e-12)  # the boundary stays in the contact plane
+    eps = 1e-6
+    gx = (p.height(s + eps, t) - p.height(s - eps, t)) / (2 * eps * l1)
+    gy = (p.height(s, t + eps) - p.height(s, t - eps)) / (2 * eps * l2)
+    assert p.gradient(s, t) == pytest.approx(np.column_stack([gx, gy]), abs=1e-7)
+    # the volume above the base (from the Bézier poles) against the closed form: ∫φ is Simpson's
+    # 3/8 rule, (3/8)(h1 − h2), and ∫(9/2)t(1−t) = 3/4
+    assert p.volume_above_base() == pytest.approx(9 / 32 * (h1 - h2) * l1 * l2, rel=1e-12)
+    with pytest.raises(ValueError, match="axis"):
+        BicubicPatch.z_type([0, 0, 0], X, Y, l1, l2, h1, h2, 2)

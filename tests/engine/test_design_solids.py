@@ -105,3 +105,19 @@ def test_step_round_trip(tmp_path):
         assert len(solids) == 1 and S.is_valid(back)
         assert S.volume(back) == pytest.approx(S.volume(shapes[name]), rel=1e-9)
         assert "MILLI" in path.read_text().upper()
+
+
+def test_z_type_patch_joint_split():
+    """The 3D z-type patch splits the union like the n-type: valid solids, volume exact to the patch's
+    signed volume (ridge into B, valley into A)."""
+    A, B = S.box((0, 0, -4), (10, 8, 4)), S.box((0, 0, 0), (10, 8, 5))
+    face = np.array([[0, 0, 0], [10, 0, 0], [10, 8, 0], [0, 8, 0]], float)
+    c, e1, e2, l1, l2 = inset_rectangle(*inscribed_rectangle(face, Z), 1.0)
+    patch = BicubicPatch.z_type(c, e1, e2, l1, l2, 2.5, 1.0, 1)
+    tool, _ = S.patch_joint_shell(patch, [[-1, -1, 0], [11, -1, 0], [11, 9, 0], [-1, 9, 0]])
+    res = S.split_union(A, B, tool)
+    chk = S.check_split(res, A, B)
+    assert chk.ok, chk.problems
+    assert chk.volume_rel_error < 1e-9 and chk.overlap_volume < 1e-9 * min(chk.volume_a, chk.volume_b)
+    assert patch.volume_above_base() > 0  # the ridge is the larger bump
+    assert chk.volume_a == pytest.approx(320.0 + patch.volume_above_base(), rel=1e-9)

@@ -155,3 +155,24 @@ def test_fig2_disassembly_cones_nest():
     curved = cones["cone (curved)"][1]
     assert [c.kind for c in curved.contacts].count("curved") == 1
     assert max(len(c.points) for c in curved.contacts) == 200
+
+
+def test_largest_cone_of_dense_smooth_samples_is_not_lost():
+    """1600 samples of a steep 3D z-type patch: osqp stops at its iteration limit on this QP
+    (hundreds of nearly active rows) and the cone used to be reported empty; the SLSQP polish
+    finds it, and it is the max-min value a brute-force search over directions finds."""
+    from freecad_cone.design.profiles import BicubicPatch
+
+    p = BicubicPatch.z_type([0, 0, 0], [1, 0, 0], [0, 1, 0], 8.0, 8.0, -6.1, -6.1, 1)
+    g = np.linspace(0, 1, 40)
+    S, T = (a.ravel() for a in np.meshgrid(g, g, indexing="ij"))
+    n = p.normal(S, T)
+    c = largest_circular_cone(n)
+    assert c.axis is not None and 5.0 < c.half_angle_deg < 10.0
+    s = math.sin(math.radians(c.half_angle_deg))
+    assert np.min(n @ c.axis) == pytest.approx(s, abs=1e-9)
+    # brute force: directions within 15° of +z, finely
+    th, ph = np.meshgrid(np.radians(np.linspace(0, 15, 301)), np.linspace(0, 2 * math.pi, 721), indexing="ij")
+    dirs = np.column_stack([(np.sin(th) * np.cos(ph)).ravel(), (np.sin(th) * np.sin(ph)).ravel(), np.cos(th).ravel()])
+    best = np.max(np.min(dirs @ n.T, axis=1))
+    assert best <= s + 1e-9 and best == pytest.approx(s, abs=2e-4)
