@@ -317,6 +317,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
     kinds = _kinds(joint_type)
+    # 3D "auto" is the paper's n-type patch: trying the z-type patch wherever the n-type misses V̄
+    # tripled the sphere's realisation time and cost it its interlocking (its z joints came out
+    # blunter); the z-type patch is built when asked for (joint_type="z")
+    kinds_3d = (N_TYPE,) if joint_type == "auto" else kinds
     if model is not None:
         named = _world_shapes(model)
         grounded = list(model.grounded)
@@ -423,7 +427,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 else:
                     ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
                 opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
-                        else {"n_samples": samples_3d, "kinds": kinds})
+                        else {"n_samples": samples_3d, "kinds": kinds_3d})
                 # a part held by this joint alone may come out along the joint's own u, whatever
                 # the kinematic design's direction (its box model cannot tell which way a hook opens)
                 direction = None if b in lone else kin.directions.get(b)
