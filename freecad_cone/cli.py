@@ -330,7 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--assembly", metavar="NAME")
     ds.add_argument("--alpha", type=_alpha, default=5.0, metavar="DEG",
                     help="removal cone half-angle every part must keep ('none': no assemblability goal)")
-    ds.add_argument("--joint-type", choices=("n", "z", "auto"), default="auto")
+    ds.add_argument("--joint-type", choices=("n", "z", "auto"), default="auto",
+                    help="n: one bump; z: a bump and a hollow (in 3D a ridge and a valley); auto: n, "
+                         "then z where n does not hold (2D; in 3D auto is n)")
     ds.add_argument("--sequence", metavar="A,B,C",
                     help="assembly order (default: grounded parts, then the parts' order)")
     ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
