@@ -43,3 +43,49 @@ def test_run_design_writes_stable_cone_joint_parts():
         assert sorted(p.label for p in read_assembly(doc, "Assembly").parts.values()) == ["c0", "c1", "c2"]
     finally:
         App.closeDocument(doc.Name)
+
+
+def test_run_design_writes_a_3d_z_type_patch_joint():
+    """3D inside FreeCAD: a box overhanging its support diagonally, designed with joint_type="z":
+    both new parts carry the patch-z joint (type, axis and heights in JointParams), the document
+    stands afterwards, volumes are conserved, and undo restores it."""
+    import json
+
+    from freecad_cone.design.solids import volume
+    from freecad_cone.fc import build
+    from freecad_cone.motion.shapes import shape_from_brep
+
+    doc = App.newDocument("design_z3d")
+    try:
+        doc.UndoMode = 1
+        doc.openTransaction("build")
+        asm = build.new_assembly(doc, "Assembly")
+        g = build.add_box(asm, "g", 20.0, 20.0, 10.0)
+        build.add_box(asm, "a", 20.0, 20.0, 10.0, App.Placement(App.Vector(10.8, 10.8, 10.0), App.Rotation()))
+        build.ground(asm, g)
+        doc.commitTransaction()
+        count = len(doc.Objects)
+
+        d = cone_joints.run_design(doc, "Assembly", alpha_deg=5.0, joint_type="z")
+        assert d["equilibrium_before"] is False and d["equilibrium_after"] is True and d["assemblable_after"]
+        (j,) = d["joints"]
+        assert j["type"] == "patch-z" and j["params"]["axis"] in (0, 1)
+        group = doc.getObject(d["written"]["group"])
+        feats = {f.Label: f for f in group.Group}
+        assert sorted(feats) == ["a (cone)", "g (cone)"]
+        for f in feats.values():
+            assert f.Shape.isValid() and list(f.JointTypes) == ["patch-z"]
+            (p,) = json.loads(f.JointParams)
+            assert p["type"] == "patch-z" and {"h1", "h2", "axis"} <= set(p["params"])
+
+        after = read_assembly(doc, "Assembly", with_brep=True)
+        res = analyse_stability(after, alpha_deg=5.0)
+        assert res.equilibrium is True
+        assert all(p.assemblable for p in res.parts.values() if not p.grounded)
+        total = sum(volume(shape_from_brep(p.brep)) for p in after.parts.values())
+        assert abs(total - 8000.0) < 1e-6 * 8000.0
+
+        doc.undo()
+        assert len(doc.Objects) == count
+    finally:
+        App.closeDocument(doc.Name)
