@@ -514,7 +514,11 @@ def check_split(res: SplitResult, shape_a, shape_b, rel_tol: float = 1e-6, overl
     ca, cb = _as_one(fa) if fa else None, _as_one(fb) if fb else None
     gap = math.inf
     if ca is not None and cb is not None:
-        pa, pb = _face_samples(fa), _face_samples(fb)
+        # a face both parts share in the B-rep (IsSame: the splitter gives both pieces the cut
+        # face) meets itself exactly; only the others are measured, point by point
+        own_a = [f for f in fa if not any(f.IsSame(g) for g in fb)]
+        own_b = [f for f in fb if not any(f.IsSame(g) for g in fa)]
+        pa, pb = _face_samples(own_a) if own_a else [], _face_samples(own_b) if own_b else []
         gap = max([distance(BRepBuilderAPI_MakeVertex(p).Vertex(), cb) for p in pa]
                   + [distance(BRepBuilderAPI_MakeVertex(p).Vertex(), ca) for p in pb] + [0.0])
     chk = SplitCheck(is_valid(res.part_a), is_valid(res.part_b), _closed(res.part_a) and _closed(res.part_b),
