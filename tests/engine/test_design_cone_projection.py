@@ -1,0 +1,36 @@
+"""Warm-started cone distances (design.cone_projection) against scipy's nnls, one problem at a time."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import nnls
+
+from freecad_cone.design.cone_projection import ConeDistances
+
+
+@pytest.mark.parametrize("dim, m", [(3, 50), (6, 120)])
+def test_warm_started_distances_equal_nnls_on_a_moving_cone(dim, m):
+    rng = np.random.default_rng(dim)
+    a0 = rng.normal(size=(dim, m))
+    a0[0] += 2.0  # a pointed cone: some faces inside, some outside
+    faces = rng.normal(size=(40, dim))
+    faces /= np.linalg.norm(faces, axis=1, keepdims=True)
+    cd = ConeDistances()
+    for step in range(60):
+        a = a0 + 1e-3 * (step % 5) * rng.normal(size=a0.shape)
+        ref = sum(nnls(a, f)[1] ** 2 for f in faces)
+        assert cd(a, faces) == pytest.approx(ref, rel=1e-10, abs=1e-14)
+    # both paths ran: most right-hand sides were proved optimal from the previous active set
+    assert cd.warm_hits > 0.5 * 60 * len(faces) and cd.cold_solves >= len(faces)
+
+
+def test_inside_and_polar_right_hand_sides():
+    a = np.eye(3)  # the positive octant
+    cd = ConeDistances()
+    faces = np.array([[0.6, 0.8, 0.0], [-1.0, 0.0, 0.0], [1.0, -1.0, 0.0]])
+    expect = 0.0 + 1.0 + 1.0  # inside; in the polar cone (|f|²); projection drops the −y part
+    for _ in range(3):  # cold, then warm
+        assert cd(a, faces) == pytest.approx(expect, abs=1e-15)
+    assert cd.warm_hits == 6
+    assert cd(a, np.zeros((0, 3))) == 0.0
