@@ -50,7 +50,8 @@ class DesignPanel:
             self.key.addItem(label, name)
         self.key.setToolTip("single-key interlocking: this part goes in last and locks all others")
         self.mortise_tenon = QtWidgets.QCheckBox("mortise-and-tenon")
-        self.mortise_tenon.setToolTip("build each joint as its tilted mortise-and-tenon variant (2D, MOCCA Fig. 16d)")
+        self.mortise_tenon.setToolTip("build each joint as its tilted mortise-and-tenon variant "
+                                      "(MOCCA Fig. 16d; 3D: a block over the patch)")
         self.min_radius = QtWidgets.QDoubleSpinBox()
         self.min_radius.setRange(0.0, 100.0)
         self.min_radius.setDecimals(3)

@@ -338,7 +338,8 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
     ds.add_argument("--mortise-tenon", action="store_true",
-                    help="build each joint as its tilted mortise-and-tenon variant (2D, MOCCA Fig. 16d)")
+                    help="build each joint as its tilted mortise-and-tenon variant "
+                         "(MOCCA Fig. 16d; 3D: a block over the patch)")
     ds.add_argument("--key", metavar="PART", help="design for single-key interlocking with this key (goes in last)")
     ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
     ds.add_argument("--min-radius", type=float, default=0.0, metavar="MM",

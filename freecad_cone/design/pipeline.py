@@ -309,10 +309,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     key and the base (the grounded parts, else the sequence's first part) held, and the verdict
     on the solids is :func:`~freecad_cone.motion.analysis.is_interlocking`.
 
-    ``mortise_tenon`` (2D): replace every realised joint by its tilted mortise-and-tenon variant
-    (MOCCA Fig. 16d): walls along the joint's u, so each part comes out along one direction
-    (assemblability is then judged without α) and the motion cones only shrink, so equilibrium
-    and interlocking are kept — checked again on the new solids."""
+    ``mortise_tenon``: replace every realised joint by its tilted mortise-and-tenon variant
+    (MOCCA Fig. 16d; in 3D a block over the patch's rectangle): walls along the joint's u, so
+    each part comes out along one direction (assemblability is then judged without α) and the
+    motion cones only shrink, so equilibrium and interlocking are kept — checked again on the
+    new solids."""
     t_start = time.perf_counter()
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
@@ -356,8 +357,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     planar = axis is not None and abs(g @ axis) < 1e-9
     if not structure.contacts:
         raise ModelError("the parts do not touch: no contact to turn into a joint")
-    if mortise_tenon and not planar:
-        raise ModelError("the mortise-and-tenon variant is built for planar assemblies only")
 
     held = _held(structure, key)
     t0 = time.perf_counter()
@@ -510,8 +509,9 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
     """The design's joints rebuilt as tilted mortise-and-tenon joints on the original parts (in
     the same order, so that each keeps its distance from those made before); a joint whose
     variant cannot be split stays the curved cone joint, and is reported."""
-    from .solids import check_split, fuse, mortise_tenon_tool, split_union
+    from .solids import check_split, fuse, mortise_tenon_tool, patch_tenon, split_union
 
+    planar = best.planar
     current = dict(original)
     joints, notes = [], []
     for j in best.joints:
@@ -521,13 +521,14 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
             continue
         union = fuse(current[a], current[b])
         try:
-            res = split_union(current[a], current[b], mortise_tenon_tool(j.realisation.geometry, union))
+            res = (split_union(current[a], current[b], mortise_tenon_tool(j.realisation.geometry, union)) if planar
+                   else patch_tenon(j.realisation.geometry, current[a], current[b]))
             problems = list(check_split(res, current[a], current[b]).problems)
         except (RuntimeError, ValueError) as exc:
             problems = [f"split failed: {exc}"]
         if problems:
             notes.append(f"{a}-{b}: mortise-and-tenon not buildable ({'; '.join(problems)}); kept the cone joint")
-            new_a, new_b, again = _split(j.realisation, current[a], current[b], union, True, j.site)
+            new_a, new_b, again = _split(j.realisation, current[a], current[b], union, planar, j.site)
             if not again:
                 current[a], current[b] = new_a, new_b
             joints.append(replace(j, split_problems=again))
@@ -536,8 +537,8 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
         rz = replace(j.realisation, kind=f"mortise-tenon-{j.realisation.kind}")
         joints.append(replace(j, realisation=rz, half_angle_deg=0.0, axis=np.asarray(j.realisation.u, float)))
     changed = {n: s for n, s in current.items() if s is not original[n]}
-    after = _structure_of(current, seq, structure.grounded, dens, axis)
-    force, assm, dis, goals = _verdicts(after, True, g, seq, None, lateral_deg, support_free, key)
+    after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
+    force, assm, dis, goals = _verdicts(after, planar, g, seq, None, lateral_deg, support_free, key)
     return replace(best, parts=changed, joints=joints, equilibrium_after=force.equilibrium,
                    energy_after=force.relative_energy, assemblable_after=assm, disassembly_after=dis,
                    goals_after=goals, alpha_deg=None,

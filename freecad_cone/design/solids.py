@@ -273,6 +273,51 @@ def local_planar_split(profile: PlanarProfile, shape_a, shape_b, union=None, pad
     return SplitResult(new_a, new_b, union, tool, na, nb, notes)
 
 
+def patch_tenon(patch: BicubicPatch, shape_a, shape_b) -> SplitResult:
+    """The tilted mortise-and-tenon variant of a 3D patch joint (MOCCA Fig. 16d in 3D): over the
+    patch's rectangle, a block swept along u — the n-type's height h (h > 0: a tenon of A in B;
+    h < 0: a mortise in A that B fills); the z-type's rectangle halved across its ``axis``, h1 on
+    the first half and −h2 on the second. Walls along u, so B comes out along u only. Built by
+    Booleans (the block moves from one part to the other); refused when a block leaves the part
+    it enters."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+
+    H = patch.heights
+    o, e1, e2, l1, l2, d = patch.origin, patch.e1, patch.e2, patch.l1, patch.l2, patch.u
+    if np.allclose(H[1:3, 1:3], H[1, 1]):  # n-type
+        blocks = [((0.0, 1.0), (0.0, 1.0), float(H[1, 1]))]
+    elif np.allclose(H[1, 1:3], H[1, 1]) and np.allclose(H[2, 1:3], H[2, 1]):  # z-type along s
+        blocks = [((0.0, 0.5), (0.0, 1.0), float(H[1, 1])), ((0.5, 1.0), (0.0, 1.0), float(H[2, 1]))]
+    elif np.allclose(H[1:3, 1], H[1, 1]) and np.allclose(H[1:3, 2], H[1, 2]):  # z-type along t
+        blocks = [((0.0, 1.0), (0.0, 0.5), float(H[1, 1])), ((0.0, 1.0), (0.5, 1.0), float(H[1, 2]))]
+    else:
+        raise ValueError("not an n- or z-type patch: no mortise-and-tenon variant")
+    new_a, new_b, tools = shape_a, shape_b, []
+    for (s0, s1), (t0, t1), h in blocks:
+        if abs(h) <= 1e-9 * max(l1, l2):
+            continue
+        rect = [o + s * l1 * e1 + t * l2 * e2 for s, t in ((s0, t0), (s1, t0), (s1, t1), (s0, t1))]
+        block = _prism(rect, h * d)
+        into = shape_b if h > 0 else shape_a
+        if abs(volume(_bop(BRepAlgoAPI_Common, into, block)) - volume(block)) > 1e-9 * volume(block):
+            raise RuntimeError(f"the {'tenon' if h > 0 else 'mortise'} block leaves the part it enters")
+        if h > 0:
+            new_a, new_b = fuse(new_a, block), _bop(BRepAlgoAPI_Cut, new_b, block)
+        else:
+            new_a, new_b = _bop(BRepAlgoAPI_Cut, new_a, block), fuse(new_b, block)
+        tools.append(sub_shapes(block, TopAbs_SHELL)[0])
+    if not tools:
+        raise ValueError("a flat patch: no mortise-and-tenon variant")
+    na, nb = len(sub_shapes(new_a, TopAbs_SOLID)), len(sub_shapes(new_b, TopAbs_SOLID))
+    notes = [] if na == nb == 1 else [f"mortise-and-tenon gave {na} piece(s) for A and {nb} for B (expected 1 each)"]
+    return SplitResult(_one_solid(new_a), _one_solid(new_b), fuse(shape_a, shape_b), _as_one(tools), na, nb, notes)
+
+
+def _one_solid(shape):
+    solids = sub_shapes(shape, TopAbs_SOLID)
+    return solids[0] if len(solids) == 1 else shape
+
+
 def mortise_tenon_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05):
     """The tilted mortise-and-tenon variant of a planar joint (MOCCA Fig. 16d, Fig. 7): the
     profile's bumps become rectangles whose walls run along u (the frame's ey), so B comes out

@@ -392,3 +392,36 @@ def test_3d_z_type_patch_joint_holds_the_diagonal_overhang():
     v0 = sum(volume(s.wrapped) for _, s in shapes)
     assert abs(sum(volume(s) for s in r.parts.values()) - v0) <= 1e-6 * v0
     assert common_volume(r.parts["g"], r.parts["a"]) < 1e-9 * v0
+
+
+@pytest.mark.parametrize("case", ["slope-n", "diagonal-z"])
+def test_3d_mortise_and_tenon_variant_keeps_equilibrium_with_one_removal_direction(case):
+    """Fig. 16d in 3D: each patch joint becomes blocks swept along its u over the patch's rectangle
+    (the z-type: two, one each way). On the new solids (planar faces only): in equilibrium, volumes
+    exact, and the part slides out along u but not 3° off it towards any side."""
+    from freecad_cone.motion.samples import box, rotated
+    from freecad_cone.motion.structure import from_shapes
+
+    if case == "slope-n":
+        shapes = [("slab", rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)),
+                  ("b", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))]
+    else:
+        shapes = [("slab", box(0, 0, 0, 20, 20, 10)), ("b", box(10.8, 10.8, 10, 20, 20, 10))]
+    shapes = [(n, s.wrapped) for n, s in shapes]
+    r = design_assembly(shapes=shapes, grounded=["slab"], alpha_deg=ALPHA, mortise_tenon=True,
+                        joint_type=case[-1])
+    assert not r.equilibrium_before and r.equilibrium_after and r.assemblable_after
+    (j,) = r.joints
+    assert j.realisation.kind == f"mortise-tenon-patch-{case[-1]}" and not j.split_problems
+    new = dict(shapes) | r.parts
+    v0 = sum(volume(s) for _, s in shapes)
+    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-9 * v0
+    assert all(is_valid(s) for s in r.parts.values()) and common_volume(new["slab"], new["b"]) < 1e-9 * v0
+    st = from_shapes(list(new.items()), ["slab"])
+    normals = np.vstack([c.normals if c.part_b == "b" else -c.normals for c in st.contacts])
+    u = np.asarray(j.realisation.u, float)
+    assert np.min(normals @ u) > -1e-9  # free along u
+    g = j.realisation.geometry
+    for t in (g.e1, -g.e1, g.e2, -g.e2):
+        d = math.cos(math.radians(3)) * u + math.sin(math.radians(3)) * t
+        assert np.min(normals @ d) < -1e-3  # blocked 3° off u: a wall

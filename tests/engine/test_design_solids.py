@@ -121,3 +121,16 @@ def test_z_type_patch_joint_split():
     assert chk.volume_rel_error < 1e-9 and chk.overlap_volume < 1e-9 * min(chk.volume_a, chk.volume_b)
     assert patch.volume_above_base() > 0  # the ridge is the larger bump
     assert chk.volume_a == pytest.approx(320.0 + patch.volume_above_base(), rel=1e-9)
+
+
+def test_patch_tenon_moves_exact_blocks_and_refuses_one_that_leaves_the_part():
+    A, B = S.box((0, 0, -4), (10, 8, 4)), S.box((0, 0, 0), (10, 8, 5))
+    face = np.array([[0, 0, 0], [10, 0, 0], [10, 8, 0], [0, 8, 0]], float)
+    c, e1, e2, l1, l2 = inset_rectangle(*inscribed_rectangle(face, Z), 1.0)
+    res = S.patch_tenon(BicubicPatch.z_type(c, e1, e2, l1, l2, 2.0, 1.5, 0), A, B)
+    chk = S.check_split(res, A, B)
+    assert chk.ok, chk.problems
+    # half the rectangle rises 2 into B, the other half sinks 1.5 into A
+    assert chk.volume_a == pytest.approx(320.0 + 0.5 * l1 * l2 * (2.0 - 1.5), rel=1e-12)
+    with pytest.raises(RuntimeError, match="leaves the part"):
+        S.patch_tenon(BicubicPatch.n_type(c, e1, e2, l1, l2, 6.0), A, B)  # B is 5 high
