@@ -27,6 +27,7 @@ class ConeDistances:
 
     def __init__(self):
         self._passive: list[np.ndarray] | None = None
+        self._padded = None  # (idx, used, largest column index) of the passive sets, padded to one width
         self.warm_hits = 0
         self.cold_solves = 0
 
@@ -39,36 +40,42 @@ class ConeDistances:
         m = a.shape[1]
         dist = np.full(k, np.nan)
         passive = self._passive
-        if passive is not None and len(passive) == k and all(len(p) == 0 or p.max() < m for p in passive):
-            dist = self._warm(a, faces, passive)
+        if passive is not None and len(passive) == k and self._padded[2] < m:
+            dist = self._warm(a, faces, *self._padded[:2])
         todo = np.flatnonzero(np.isnan(dist))
         self.warm_hits += k - len(todo)
-        if passive is None or len(passive) != k:
-            passive = [np.zeros(0, int)] * k
-        passive = list(passive)
-        for i in todo:
-            lam, res = nnls(a, faces[i])
-            dist[i] = res * res
-            passive[i] = np.flatnonzero(lam > 0)
-        self.cold_solves += len(todo)
-        self._passive = passive
+        if len(todo):
+            if passive is None or len(passive) != k:
+                passive = [np.zeros(0, int)] * k
+            passive = list(passive)
+            for i in todo:
+                lam, res = nnls(a, faces[i])
+                dist[i] = res * res
+                passive[i] = np.flatnonzero(lam > 0)
+            self.cold_solves += len(todo)
+            self._set_passive(passive, a.shape[0])
         return float(dist.sum())
 
-    @staticmethod
-    def _warm(a, faces, passive) -> np.ndarray:
-        """Distances of the rows whose remembered passive set is still optimal; NaN for the others."""
-        k, d = faces.shape
+    def _set_passive(self, passive, d: int) -> None:
+        self._passive = passive
         p = max(1, max(len(q) for q in passive))
-        if p > d:
-            return np.full(k, np.nan)
-        idx = np.zeros((k, p), int)
-        used = np.zeros((k, p), bool)
+        if p > d:  # not a basic solution (cannot happen for nnls's): no warm start
+            self._padded = (None, None, np.inf)
+            return
+        idx = np.zeros((len(passive), p), int)
+        used = np.zeros((len(passive), p), bool)
         for i, q in enumerate(passive):
             idx[i, :len(q)] = q
             used[i, :len(q)] = True
+        self._padded = (idx, used, int(idx.max()))
+
+    @staticmethod
+    def _warm(a, faces, idx, used) -> np.ndarray:
+        """Distances of the rows whose remembered passive set is still optimal; NaN for the others."""
+        k = len(faces)
+        p = idx.shape[1]
         cols = a.T[idx] * used[:, :, None]  # (k, p, d): the passive columns, zero padding
         gram = cols @ cols.transpose(0, 2, 1)  # (k, p, p)
-        gram[~used] = 0.0
         gram += np.eye(p)[None] * (~used)[:, :, None]  # identity on the padding: λ = 0 there
         rhs = np.einsum("kpd,kd->kp", cols, faces)
         try:
