@@ -461,9 +461,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                         rz.notes.append(f"first realisation not buildable ({'; '.join(problems)}); "
                                         f"realised again with margin {RETRY_MARGIN:g} x span")
                         problems = []
-                    elif planar:
+                    elif planar or rz.feasible:
                         t0 = time.perf_counter()
-                        new_a, new_b, problems = _split_locally(rz, current[a], current[b], union, problems)
+                        new_a, new_b, problems = _split_locally(rz, current[a], current[b], union, problems, planar)
                         times["solids"] += time.perf_counter() - t0
                 if not problems:
                     current[a], current[b] = new_a, new_b
@@ -615,14 +615,14 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
     return shape_a, shape_b, problems
 
 
-def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str]):
-    """The last resort for a 2D joint (after the retry with a wider margin): build it inside the
-    parallelogram over its contact, where the extended split tool crossed other material of the
-    two parts (two contacts of one pair, Fig. 8)."""
-    from .solids import check_split, local_planar_split
+def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str], planar: bool):
+    """The last resort (after the retry with a wider margin): build the joint inside the
+    parallelogram (2D) or parallelepiped (3D) over its contact, where the extended split tool
+    crossed other material of the two parts (two contacts of one pair, Fig. 8; the sphere's wedges)."""
+    from .solids import check_split, local_patch_split, local_planar_split
 
     try:
-        res = local_planar_split(rz.geometry, shape_a, shape_b, union)
+        res = (local_planar_split if planar else local_patch_split)(rz.geometry, shape_a, shape_b, union)
         chk = check_split(res, shape_a, shape_b)
         if not chk.problems:
             rz.notes.append(f"built locally over the contact (the split by the extended surface failed: "

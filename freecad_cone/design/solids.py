@@ -233,8 +233,6 @@ def local_planar_split(profile: PlanarProfile, shape_a, shape_b, union=None, pad
     whose extended split tool crosses other material of the two parts (two contacts of one pair:
     the line of one runs through the other, Fig. 8). Refused when A reaches above the contact
     line or B below it inside the parallelogram (then "below the profile" is not A's side)."""
-    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
-
     union = fuse(shape_a, shape_b) if union is None else union
     fr, a, b = profile.frame, profile.a, profile.b
     lo, hi = profile.offset_range()
@@ -247,18 +245,42 @@ def local_planar_split(profile: PlanarProfile, shape_a, shape_b, union=None, pad
         return _prism([fr.to_world(0.0, y_lo, z0), fr.to_world(a, b + y_lo, z0), fr.to_world(a, b + y_hi, z0),
                        fr.to_world(0.0, y_hi, z0)], along)
 
-    whole, low = box(-depth, depth), box(-depth, 0.0)
+    tool, _ = planar_joint_face(profile, (z0, z1), pad_fraction * diag)
+    probe = fr.to_world(1e-3 * a, b / a * 1e-3 * a - 0.5 * depth, 0.5 * (z0 + z1))
+    return _redistribute(shape_a, shape_b, union, box(-depth, depth), box(-depth, 0.0), tool, probe, "line")
+
+
+def local_patch_split(patch: BicubicPatch, shape_a, shape_b, union=None) -> SplitResult:
+    """The 3D analogue of :func:`local_planar_split`: the patch built inside the parallelepiped
+    over its rectangle (swept along the patch's height direction through its height range), the
+    rest of A and B unchanged. The fallback for a contact whose plane, extended to split the
+    union, runs through other material of the two parts (the wedges of the sphere, Fig. 16c)."""
+    union = fuse(shape_a, shape_b) if union is None else union
+    depth = 1.05 * float(np.max(np.abs(patch.poles))) + 1e-3 * min(patch.l1, patch.l2)
+    d = patch.u
+    o = patch.origin
+    rect = [o, o + patch.l1 * patch.e1, o + patch.l1 * patch.e1 + patch.l2 * patch.e2, o + patch.l2 * patch.e2]
+    whole = _prism([p - depth * d for p in rect], 2 * depth * d)
+    low = _prism([p - depth * d for p in rect], depth * d)
+    probe = o + 0.5 * (patch.l1 * patch.e1 + patch.l2 * patch.e2) - 0.99 * depth * d
+    return _redistribute(shape_a, shape_b, union, whole, low, patch_face(patch)[0], probe, "plane")
+
+
+def _redistribute(shape_a, shape_b, union, whole, low, tool, probe, what: str) -> SplitResult:
+    """Inside ``whole`` (``low``: its part below the contact), the union goes to A below ``tool`` and
+    to B above it; outside ``whole`` nothing changes. Refused when A reaches above the contact or
+    B below it inside ``whole`` (then "below the joint" is not A's side)."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+
     va, vb = volume(shape_a), volume(shape_b)
     a_in, a_low = volume(_bop(BRepAlgoAPI_Common, shape_a, whole)), volume(_bop(BRepAlgoAPI_Common, shape_a, low))
     b_low = volume(_bop(BRepAlgoAPI_Common, shape_b, low))
     if a_in - a_low > 1e-9 * va or b_low > 1e-9 * vb:
-        raise RuntimeError("the parts do not lie on either side of the contact line around it: no local joint")
-    tool, _ = planar_joint_face(profile, (z0, z1), pad_fraction * diag)
+        raise RuntimeError(f"the parts do not lie on either side of the contact {what} around it: no local joint")
     pieces = boolean(BRepAlgoAPI_Splitter(), [whole], [tool], 0.0)
     parts = sub_shapes(pieces, TopAbs_SOLID) if pieces is not None else []
     if len(parts) != 2:
-        raise RuntimeError(f"the joint surface cut its parallelogram into {len(parts)} pieces")
-    probe = fr.to_world(1e-3 * a, b / a * 1e-3 * a - 0.5 * depth, 0.5 * (z0 + z1))
+        raise RuntimeError(f"the joint surface cut the region around its contact into {len(parts)} pieces")
     below, above = parts if _inside(parts[0], probe) else parts[::-1]
 
     def unified(shape):

@@ -331,7 +331,8 @@ def test_sphere_is_designed_single_key_interlocking():
     assert r.sequence[0] == "+x" and r.sequence[-1] == "+z"
     assert min(d["half_angle_deg"] for d in r.disassembly_after.values()) >= 3.0
     built = [j for j in r.joints if not j.split_problems]
-    assert len(built) >= 6  # the others stay planar and are reported
+    # the wedges are built locally since session 4 (8 before); 2 infeasible ones stay planar, reported
+    assert len(built) >= 10
     new = dict(parts) | r.parts
     v0 = sum(volume(s) for _, s in parts)
     assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0

@@ -134,3 +134,33 @@ def test_patch_tenon_moves_exact_blocks_and_refuses_one_that_leaves_the_part():
     assert chk.volume_a == pytest.approx(320.0 + 0.5 * l1 * l2 * (2.0 - 1.5), rel=1e-12)
     with pytest.raises(RuntimeError, match="leaves the part"):
         S.patch_tenon(BicubicPatch.n_type(c, e1, e2, l1, l2, 6.0), A, B)  # B is 5 high
+
+
+def test_local_patch_split_matches_the_extended_split_and_spares_the_rest():
+    """The 3D local construction: on two boxes it gives the extended split's volumes; on an L-shaped
+    A whose contact plane, extended, runs through A's other leg, the extended split cuts A in two
+    while the local one leaves that leg alone."""
+    A, B = S.box((0, 0, -4), (10, 8, 4)), S.box((0, 0, 0), (10, 8, 5))
+    face = np.array([[0, 0, 0], [10, 0, 0], [10, 8, 0], [0, 8, 0]], float)
+    c, e1, e2, l1, l2 = inset_rectangle(*inscribed_rectangle(face, Z), 1.0)
+    patch = BicubicPatch.n_type(c, e1, e2, l1, l2, 2.0, [0.2, 0.0, 1.0])
+    res = S.local_patch_split(patch, A, B)
+    chk = S.check_split(res, A, B)
+    assert chk.ok, chk.problems
+    tool, _ = S.patch_joint_shell(patch, [[-1, -1, 0], [11, -1, 0], [11, 9, 0], [-1, 9, 0]])
+    ext = S.split_union(A, B, tool)
+    assert S.volume(res.part_a) == pytest.approx(S.volume(ext.part_a), rel=1e-9)
+    bump = 9 / 16 * 2.0 * l1 * l2 * float(patch.u @ Z)  # heights along the tilted u: sheared, cos(tilt)
+    assert S.volume(res.part_a) == pytest.approx(320.0 + bump, rel=1e-9)
+    # A: a slab under B plus a leg rising beside B, through the plane z = 0 extended
+    from freecad_cone.design.solids import fuse
+
+    L = fuse(S.box((0, 0, -4), (15, 8, 4)), S.box((12, 0, 0), (3, 8, 6)))
+    assert S.volume(L) == pytest.approx(624.0, rel=1e-12)
+    B2 = S.box((0, 0, 0), (10, 8, 5))
+    tool2, _ = S.patch_joint_shell(patch, [[-1, -1, 0], [16, -1, 0], [16, 9, 0], [-1, 9, 0]])
+    assert S.split_union(L, B2, tool2).pieces_a == 2  # the leg is cut off
+    res2 = S.local_patch_split(patch, L, B2)
+    chk2 = S.check_split(res2, L, B2)
+    assert chk2.ok, chk2.problems
+    assert S.volume(res2.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
