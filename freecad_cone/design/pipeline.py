@@ -522,7 +522,7 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
         union = fuse(current[a], current[b])
         try:
             res = (split_union(current[a], current[b], mortise_tenon_tool(j.realisation.geometry, union)) if planar
-                   else patch_tenon(j.realisation.geometry, current[a], current[b]))
+                   else patch_tenon(j.realisation.geometry, current[a], current[b], union))
             problems = list(check_split(res, current[a], current[b]).problems)
         except (RuntimeError, ValueError) as exc:
             problems = [f"split failed: {exc}"]

@@ -295,7 +295,7 @@ def _redistribute(shape_a, shape_b, union, whole, low, tool, probe, what: str) -
     return SplitResult(new_a, new_b, union, tool, na, nb, notes)
 
 
-def patch_tenon(patch: BicubicPatch, shape_a, shape_b) -> SplitResult:
+def patch_tenon(patch: BicubicPatch, shape_a, shape_b, union=None) -> SplitResult:
     """The tilted mortise-and-tenon variant of a 3D patch joint (MOCCA Fig. 16d in 3D): over the
     patch's rectangle, a block swept along u — the n-type's height h (h > 0: a tenon of A in B;
     h < 0: a mortise in A that B fills); the z-type's rectangle halved across its ``axis``, h1 on
@@ -332,7 +332,8 @@ def patch_tenon(patch: BicubicPatch, shape_a, shape_b) -> SplitResult:
         raise ValueError("a flat patch: no mortise-and-tenon variant")
     na, nb = len(sub_shapes(new_a, TopAbs_SOLID)), len(sub_shapes(new_b, TopAbs_SOLID))
     notes = [] if na == nb == 1 else [f"mortise-and-tenon gave {na} piece(s) for A and {nb} for B (expected 1 each)"]
-    return SplitResult(_one_solid(new_a), _one_solid(new_b), fuse(shape_a, shape_b), _as_one(tools), na, nb, notes)
+    union = fuse(shape_a, shape_b) if union is None else union
+    return SplitResult(_one_solid(new_a), _one_solid(new_b), union, _as_one(tools), na, nb, notes)
 
 
 def _one_solid(shape):
