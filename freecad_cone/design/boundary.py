@@ -65,7 +65,12 @@ def section_loops(shape, origin, normal, spacing: float) -> list[np.ndarray]:
 
 
 class PlanarRegion:
-    """Even–odd point-in-region test for loops in a plane (vectorised ray casting in 2D)."""
+    """Even–odd point-in-region test for loops in a plane (vectorised ray casting in 2D).
+
+    The segments are bucketed into horizontal bands between consecutive vertex heights: a ray at
+    height y in band [Y_k, Y_k+1) crosses exactly the segments with min y ≤ Y_k < max y (the
+    half-open rule of the plain test), so each point is tested against its band's few segments
+    instead of all of them (the realiser calls this ~10⁴ times per joint)."""
 
     def __init__(self, loops: list[np.ndarray], e1, e2):
         self.e1, self.e2 = np.asarray(e1, float), np.asarray(e2, float)
@@ -74,15 +79,28 @@ class PlanarRegion:
             uv = np.column_stack([lp @ self.e1, lp @ self.e2])
             segs.append(np.hstack([uv, np.roll(uv, -1, axis=0)]))
         self.segs = np.vstack(segs) if segs else np.zeros((0, 4))
+        self.segs = self.segs[self.segs[:, 1] != self.segs[:, 3]]  # horizontal segments never count
+        x0, y0, x1, y1 = self.segs.T
+        self.levels = np.unique(np.concatenate([y0, y1]))
+        lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
+        members = [np.flatnonzero((lo <= yk) & (yk < hi)) for yk in self.levels]
+        width = max([1] + [len(m) for m in members])
+        # per band: the segments' x at y as x = c + y·s, padded with x = −inf (never right of p)
+        self.c = np.full((len(self.levels), width), -np.inf)
+        self.s = np.zeros((len(self.levels), width))
+        for k, m in enumerate(members):
+            slope = (x1[m] - x0[m]) / (y1[m] - y0[m])
+            self.c[k, :len(m)] = x0[m] - y0[m] * slope
+            self.s[k, :len(m)] = slope
 
     def inside(self, points) -> np.ndarray:
         p = np.atleast_2d(points)
         x, y = p @ self.e1, p @ self.e2
-        x0, y0, x1, y1 = (self.segs[:, k][None, :] for k in range(4))
-        crosses = (y0 > y[:, None]) != (y1 > y[:, None])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xi = x0 + (y[:, None] - y0) * (x1 - x0) / (y1 - y0)
-        return np.count_nonzero(crosses & (x[:, None] < xi), axis=1) % 2 == 1
+        band = np.searchsorted(self.levels, y, side="right") - 1
+        valid = (band >= 0) & (band < len(self.levels) - 1)
+        band = np.clip(band, 0, len(self.levels) - 1)
+        xi = self.c[band] + y[:, None] * self.s[band]
+        return valid & (np.count_nonzero(x[:, None] < xi, axis=1) % 2 == 1)
 
 
 def surface_boundary(shape, spacing: float, with_normals: bool = False):

@@ -22,8 +22,9 @@ KKT_TOL = 1e-11
 
 
 class ConeDistances:
-    """``d(A, F)`` → Σ_k dist²(F_k, cone(columns of A)) for the rows F_k of F. One instance per
-    family of calls with the same F (the warm start is per row of F and per column index of A)."""
+    """``d(A, F)`` → Σ_k dist²(F_k, cone(columns of A)) for the rows F_k of F (``d.each``: per row).
+    One instance per family of calls with the same F (the warm start is per row of F and per
+    column index of A)."""
 
     def __init__(self):
         self._passive: list[np.ndarray] | None = None
@@ -32,11 +33,15 @@ class ConeDistances:
         self.cold_solves = 0
 
     def __call__(self, a: np.ndarray, faces: np.ndarray) -> float:
+        return float(self.each(a, faces).sum())
+
+    def each(self, a: np.ndarray, faces: np.ndarray) -> np.ndarray:
+        """dist²(F_k, cone(A)) per row F_k."""
         a = np.asarray(a, float)
         faces = np.asarray(faces, float)
         k = len(faces)
         if k == 0:
-            return 0.0
+            return np.zeros(0)
         m = a.shape[1]
         dist = np.full(k, np.nan)
         passive = self._passive
@@ -54,7 +59,7 @@ class ConeDistances:
                 passive[i] = np.flatnonzero(lam > 0)
             self.cold_solves += len(todo)
             self._set_passive(passive, a.shape[0])
-        return float(dist.sum())
+        return dist
 
     def _set_passive(self, passive, d: int) -> None:
         self._passive = passive

@@ -16,8 +16,9 @@ contact line tangentially, so the split tool can continue along that line; the d
 * z-type, params (w1, h1, h2, w2): with s = (a − w1 − w2)/3, q = (w1, 0), (w1 + s, h1),
   (w1 + 2s, −h2), (a − w2, 0) — two opposite n-type bumps.
 
-The spline is kept as a scipy B-spline (knots, coefficients), so it converts exactly into an OCC
-B-spline (see :mod:`.solids`), and its derivatives are exact (piecewise polynomials). Because the
+The spline is evaluated from its per-interval cubic coefficients (:class:`CubicPieces`) and
+converted on demand into a scipy B-spline (knots, coefficients), which converts exactly into an
+OCC B-spline (see :mod:`.solids`); its derivatives are exact (piecewise polynomials). Because the
 offset is linear in the heights for fixed widths, g = Σ h_k φ_k(x), and the exact height range
 (including the natural spline's overshoot below 0 next to the bumps) gives exact height limits.
 
@@ -38,9 +39,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
-from scipy.interpolate import BSpline, PPoly, make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 from scipy.optimize import linprog, minimize_scalar
 
 N_TYPE = "n"
@@ -112,14 +114,102 @@ def control_points(kind: str, params, a: float) -> tuple[np.ndarray, np.ndarray]
     return xs, np.array(hs)
 
 
-def _extremes(pp: PPoly) -> tuple[float, float]:
-    """Exact min and max of a piecewise polynomial over its breakpoints' range."""
-    x0, x1 = pp.x[0], pp.x[-1]
-    cand = [x0, x1, *pp.x]
-    r = pp.derivative().roots(extrapolate=False)
-    cand += [float(t) for t in np.atleast_1d(r) if np.isfinite(t) and x0 <= t <= x1]
-    v = pp(np.array(cand))
-    return float(np.min(v)), float(np.max(v))
+def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
+    """Real roots of a t² + b t + c (numerically stable form)."""
+    if a == 0:
+        return [-c / b] if b != 0 else []
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return []
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    return [q / a] + ([c / q] if q != 0 else [])
+
+
+class CubicPieces:
+    """The cubic interpolating spline through a few points (x_i, y_i), natural (y'' = 0) or clamped
+    (y' = 0) at both ends, as per-interval coefficients y = c0 + c1 t + c2 t² + c3 t³, t = x − x_i.
+
+    It is the spline ``make_interp_spline(x, y, k=3, bc_type=ends)`` builds (tested to agree to
+    1e-12), written out because the realiser builds ~10⁴ of them per joint: scipy takes ~0.35 ms
+    to build one and find its extremes (Python overhead on 5 points), this ~0.04 ms. The exact
+    extremes come from the roots of each piece's derivative in closed form.
+    """
+
+    def __init__(self, x, y, ends: str = "natural"):
+        # plain floats and the Thomas algorithm: for 5–6 points numpy's per-call cost dominates
+        x, y = [float(v) for v in x], [float(v) for v in y]
+        n = len(x) - 1
+        h = [x[i + 1] - x[i] for i in range(n)]
+        dy = [(y[i + 1] - y[i]) / h[i] for i in range(n)]
+        # tridiagonal system in the second derivatives M: sub, diag, sup, rhs
+        sub, diag, sup, rhs = [0.0] * (n + 1), [1.0] * (n + 1), [0.0] * (n + 1), [0.0] * (n + 1)
+        for i in range(1, n):
+            sub[i], diag[i], sup[i] = h[i - 1], 2 * (h[i - 1] + h[i]), h[i]
+            rhs[i] = 6 * (dy[i] - dy[i - 1])
+        if ends == "clamped":  # y'(x_0) = y'(x_n) = 0
+            diag[0], sup[0], rhs[0] = 2 * h[0], h[0], 6 * dy[0]
+            sub[n], diag[n], rhs[n] = h[-1], 2 * h[-1], -6 * dy[-1]
+        elif ends != "natural":
+            raise ValueError(f"unknown end condition {ends!r}")
+        for i in range(1, n + 1):  # no pivoting needed: the matrix is diagonally dominant
+            w = sub[i] / diag[i - 1]
+            diag[i] -= w * sup[i - 1]
+            rhs[i] -= w * rhs[i - 1]
+        mm = [0.0] * (n + 1)
+        mm[n] = rhs[n] / diag[n]
+        for i in range(n - 1, -1, -1):
+            mm[i] = (rhs[i] - sup[i] * mm[i + 1]) / diag[i]
+        self.x = np.array(x)
+        self._c = [(y[i], dy[i] - h[i] * (2 * mm[i] + mm[i + 1]) / 6, mm[i] / 2, (mm[i + 1] - mm[i]) / (6 * h[i]))
+                   for i in range(n)]
+        self._h = h
+        self.c = np.array(self._c)  # (n, 4)
+
+    def _piece(self, xq):
+        xq = np.asarray(xq, float)
+        i = np.clip(np.searchsorted(self.x, xq, side="right") - 1, 0, len(self.c) - 1)
+        return i, xq - self.x[i]
+
+    def __call__(self, xq, nu: int = 0):
+        i, t = self._piece(xq)
+        c0, c1, c2, c3 = np.moveaxis(self.c[i], -1, 0)
+        return self._eval(c0, c1, c2, c3, t, nu)
+
+    def values_and_slopes(self, xq) -> tuple[np.ndarray, np.ndarray]:
+        """y and y' at xq (one piece lookup for both)."""
+        i, t = self._piece(xq)
+        c0, c1, c2, c3 = np.moveaxis(self.c[i], -1, 0)
+        return self._eval(c0, c1, c2, c3, t, 0), self._eval(c0, c1, c2, c3, t, 1)
+
+    @staticmethod
+    def _eval(c0, c1, c2, c3, t, nu):
+        if nu == 0:
+            return c0 + t * (c1 + t * (c2 + t * c3))
+        if nu == 1:
+            return c1 + t * (2 * c2 + 3 * t * c3)
+        if nu == 2:
+            return 2 * c2 + 6 * t * c3
+        if nu == 3:
+            return 6 * c3 + 0 * t
+        raise ValueError("nu must be 0..3")
+
+    def extremes(self, nu: int = 0) -> tuple[float, float]:
+        """Exact (min, max) of the nu-th derivative (0 or 1) over [x_0, x_n]."""
+        if nu not in (0, 1):
+            raise ValueError("nu must be 0 or 1")
+        vals = []
+        for (c0, c1, c2, c3), h in zip(self._c, self._h):
+            if nu == 0:  # the piece at its ends and where c1 + 2 c2 t + 3 c3 t² = 0
+                ts = [0.0, h] + _quadratic_roots(3 * c3, 2 * c2, c1)
+                vals += [c0 + t * (c1 + t * (c2 + t * c3)) for t in ts if 0.0 <= t <= h]
+            else:  # y' at its ends and where y'' = 2 c2 + 6 c3 t = 0
+                ts = [0.0, h] + ([-c2 / (3 * c3)] if c3 != 0 else [])
+                vals += [c1 + t * (2 * c2 + 3 * t * c3) for t in ts if 0.0 <= t <= h]
+        return min(vals), max(vals)
+
+    def integral(self) -> float:
+        h = np.diff(self.x)
+        return float(np.sum(h * (self.c[:, 0] + h * (self.c[:, 1] / 2 + h * (self.c[:, 2] / 3 + h * self.c[:, 3] / 4)))))
 
 
 @dataclass
@@ -132,7 +222,6 @@ class PlanarProfile:
     kind: str
     params: tuple
     ends: str = "natural"  # "natural" | "clamped"
-    spline: BSpline = field(init=False, repr=False)
 
     def __post_init__(self):
         self.params = tuple(float(v) for v in self.params)
@@ -140,8 +229,13 @@ class PlanarProfile:
             raise ValueError(f"{self.kind}-type takes {PARAM_NAMES[self.kind]}")
         if self.ends not in ("natural", "clamped"):
             raise ValueError(f"unknown end condition {self.ends!r}")
-        xs, hs = control_points(self.kind, self.params, self.a)
-        self.spline = make_interp_spline(xs, hs, k=3, bc_type=self.ends)
+        self.nodes = control_points(self.kind, self.params, self.a)  # interpolation abscissae, offsets
+        self.pieces = CubicPieces(*self.nodes, ends=self.ends)
+
+    @cached_property
+    def spline(self) -> BSpline:
+        """The offset g as a scipy B-spline (for the exact conversion to OCC)."""
+        return make_interp_spline(*self.nodes, k=3, bc_type=self.ends)
 
     @classmethod
     def from_contact(cls, p1, p2, u, prism_axis, kind: str, params, ends: str = "natural") -> PlanarProfile:
@@ -155,25 +249,25 @@ class PlanarProfile:
         return self.b / self.a
 
     def offset(self, x, nu: int = 0):
-        return self.spline(x, nu)
+        return self.pieces(x, nu)
 
     def height(self, x):
         """y(x) along u, from p1."""
-        return self.chord_slope * np.asarray(x, float) + self.spline(x)
+        return self.chord_slope * np.asarray(x, float) + self.pieces(x)
 
     def slope(self, x):
-        return self.chord_slope + self.spline(x, 1)
+        return self.chord_slope + self.pieces(x, 1)
 
     def curvature_term(self, x):
-        return self.spline(x, 2)
+        return self.pieces(x, 2)
 
     def offset_range(self) -> tuple[float, float]:
         """Exact (min, max) of the offset g over [0, a]."""
-        return _extremes(PPoly.from_spline(self.spline))
+        return self.pieces.extremes()
 
     def slope_range(self) -> tuple[float, float]:
         """Exact (min, max) of y'(x) over [0, a] (y'' is piecewise linear: extremes at knots or its zeros)."""
-        lo, hi = _extremes(PPoly.from_spline(self.spline).derivative())
+        lo, hi = self.pieces.extremes(1)
         return lo + self.chord_slope, hi + self.chord_slope
 
     # --- in the world -------------------------------------------------------------------------
@@ -192,13 +286,22 @@ class PlanarProfile:
         return t / np.linalg.norm(t, axis=-1, keepdims=True)
 
     def sample(self, n: int = 50, z=0.0) -> tuple[np.ndarray, np.ndarray]:
-        xs = np.linspace(0.0, self.a, n)
-        return self.point(xs, z), self.normal(xs)
+        return self.sample_at(np.linspace(0.0, self.a, n), z)
+
+    def sample_at(self, xs, z=0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(points, unit normals) at the abscissae xs: :meth:`point` and :meth:`normal` in one pass."""
+        xs = np.asarray(xs, float)
+        g, dg = self.pieces.values_and_slopes(xs)
+        fr = self.frame
+        y, s = self.chord_slope * xs + g, self.chord_slope + dg
+        pts = fr.origin + np.outer(xs, fr.ex) + np.outer(y, fr.ey) + np.multiply.outer(z, fr.ez)
+        nrm = (np.outer(-s, fr.ex) + fr.ey) / np.sqrt(1.0 + s * s)[:, None]
+        return pts, nrm
 
     def length(self) -> float:
         """Arc length ∫ √(1 + y'²) dx (Gauss-Legendre per spline piece, exact to ~1e-13)."""
         g, w = np.polynomial.legendre.leggauss(24)
-        br = np.unique(self.spline.t)
+        br = self.pieces.x
         tot = 0.0
         for x0, x1 in zip(br[:-1], br[1:]):
             xm, xr = 0.5 * (x0 + x1), 0.5 * (x1 - x0)
@@ -207,7 +310,7 @@ class PlanarProfile:
 
     def area_between_chord(self) -> float:
         """∫ g dx: area between the joint curve and the chord (exact). Part A gains it, B loses it."""
-        return float(self.spline.integrate(0.0, self.a))
+        return self.pieces.integral()
 
 
 # --- bounds that keep the parts sound -----------------------------------------------------------
@@ -226,7 +329,7 @@ def unit_height_offsets(kind: str, widths, a: float) -> list[tuple[float, float]
     out = []
     for p in trials:
         xs, hs = control_points(kind, p, a)
-        out.append(_extremes(PPoly.from_spline(make_interp_spline(xs, hs, k=3, bc_type="natural"))))
+        out.append(CubicPieces(xs, hs, "natural").extremes())
     return out
 
 

@@ -175,9 +175,12 @@ def planar_profile(ps: PlanarSite, tilt: float, kind: str, params) -> PlanarProf
     return PlanarProfile.from_contact(p1, p2, u, ps.prism_axis, kind, params, ends="clamped")
 
 
-def _profile_samples(profile: PlanarProfile, n: int):
-    xs = np.linspace(0.0, profile.a, n)
-    return xs, profile.point(xs), profile.normal(xs)
+def _profile_samples(profile: PlanarProfile, steps: np.ndarray):
+    """Samples at n abscissae from 0 to a: ``np.linspace(0, a, n)`` to the last bit (``steps`` =
+    arange(n)), without its per-call cost."""
+    xs = steps * (profile.a / (len(steps) - 1))
+    xs[-1] = profile.a
+    return (xs, *profile.sample_at(xs))
 
 
 def targets(site_cone: SiteCone, system: StaticSystem, wrenches=None) -> tuple[np.ndarray, np.ndarray]:
@@ -203,16 +206,18 @@ class Objective:
     e.g. a hook's pull comes with a lift, while V̄'s rotational face asks for a pure pull. With the
     wrenches in cone(N), the kinematic design's forces balance the loads on the realised joints.
 
-    One instance per joint search: the distances are warm-started from the previous candidate's."""
+    One instance per joint search: the distances are warm-started from the previous candidate's,
+    faces and wrenches in one batch (they share the cone)."""
 
     def __init__(self, faces, wrenches):
         self.faces, self.wrenches = faces, wrenches
-        self._faces, self._wrenches = ConeDistances(), ConeDistances()
+        self._targets = np.vstack([faces, wrenches]) if len(wrenches) else np.asarray(faces, float)
+        self._weights = np.concatenate([np.full(len(faces), FACE_WEIGHT if len(wrenches) else 1.0),
+                                        np.ones(len(wrenches))])
+        self._distances = ConeDistances()
 
     def __call__(self, rows) -> float:
-        a = rows.T
-        d = self._faces(a, self.faces)
-        return FACE_WEIGHT * d + self._wrenches(a, self.wrenches) if len(self.wrenches) else d
+        return float(self._weights @ self._distances.each(rows.T, self._targets))
 
 
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
@@ -237,6 +242,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
     e = None if direction is None else np.asarray(direction, float)
     evals = [0]
+    steps = np.arange(float(n_samples))
 
     def evaluate(kind, z):
         evals[0] += 1
@@ -247,12 +253,9 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
             prof = planar_profile(ps, tilt, kind, z[1:])
         except ValueError:
             return math.inf, None
-        a = prof.a
-        xs, pts, nrm = _profile_samples(prof, n_samples)
-        viol = 0.0
-        ctrl, _ = _control(kind, z[1:], a)
-        gaps = np.diff(ctrl)
-        viol += float(np.sum(np.clip(min_width - gaps, 0, None) ** 2)) / span ** 2
+        xs, pts, nrm = _profile_samples(prof, steps)
+        ctrl = prof.nodes[0]
+        viol = sum(max(0.0, min_width - g) ** 2 for g in np.diff(ctrl).tolist()) / span ** 2
         # exact extremes of the offset (spline overshoot included) within each part's depth along n̂:
         # the boundary-distance samples alone are unsigned and can step over a thin far wall
         lo, hi = prof.offset_range()
@@ -266,10 +269,10 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         inner = (xs > ctrl[1]) & (xs < ctrl[-2])
         if np.any(inner):
             d = ps.boundary(pts[inner])
-            viol += float(np.sum(np.clip(margin - d, 0, None) ** 2)) / span ** 2
+            viol += float(np.sum(np.maximum(margin - d, 0.0) ** 2)) / span ** 2
         ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
         if alpha_deg is not None:
-            viol += float(np.sum(np.clip(sin_a - nrm @ ee, 0, None) ** 2))
+            viol += float(np.sum(np.maximum(sin_a - nrm @ ee, 0.0) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
         dist = objective(rows)
         score = dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
@@ -344,12 +347,6 @@ def _rank(value, info):
     an infeasible joint cannot be built (its split fails), however well it would carry the load."""
     feasible = info is not None and info[5] <= FEASIBLE_VIOLATION
     return (0 if feasible else 1, value)
-
-
-def _control(kind, params, a):
-    from .profiles import control_points
-
-    return control_points(kind, params, a)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -511,12 +511,26 @@ def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0) -> SplitResult:
 def joint_faces(shape, surface_shape, tol: float, touching=None) -> list:
     """Faces of ``shape`` whose interior sample points (:func:`_face_samples`) all lie on ``surface_shape``
     (and, with ``touching``, on that other part too: a tool continued along the contact line also
-    contains boundary faces of the union that only one part has)."""
+    contains boundary faces of the union that only one part has).
+
+    A face that ``touching`` has as well (``IsSame``: the splitter gives both pieces the cut face) is
+    on the other part by construction; it is tested on the surface by one sample point. Each
+    OCC point–shape distance costs ~2 ms, and these faces are most of a joint's."""
+    own = sub_shapes(touching, TopAbs_FACE) if touching is not None else []
+
+    def on(p, target) -> bool:
+        return distance(BRepBuilderAPI_MakeVertex(p).Vertex(), target) < tol
+
     out = []
     for f in sub_shapes(shape, TopAbs_FACE):
+        if any(f.IsSame(g) for g in own):
+            pts = _face_samples([f], 1)
+            if pts and on(pts[0], surface_shape):
+                out.append(f)
+                continue
         pts = _face_samples([f], 3)
-        if pts and all(distance(BRepBuilderAPI_MakeVertex(p).Vertex(), surface_shape) < tol for p in pts):
-            if touching is None or any(distance(BRepBuilderAPI_MakeVertex(p).Vertex(), touching) < tol for p in pts):
+        if pts and all(on(p, surface_shape) for p in pts):
+            if touching is None or any(on(p, touching) for p in pts):
                 out.append(f)
     return out
 

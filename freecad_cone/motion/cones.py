@@ -37,9 +37,11 @@ def planar_generalized_normals(points, normals, basis, ref=(0.0, 0.0, 0.0), scal
 
     ``basis`` is (e1, e2, e3) with e3 = e1 × e2 the prism axis.
     """
-    e1, e2, e3 = (np.asarray(e, float) for e in basis)
-    g = generalized_normals(points, normals, ref, scale)
-    return np.column_stack([g[:, :3] @ e1, g[:, :3] @ e2, g[:, 3:] @ e3])
+    e12 = np.asarray(basis[:2], float).T  # (3, 2)
+    p = ((np.atleast_2d(np.asarray(points, float)) - np.asarray(ref, float)) / scale) @ e12
+    n = np.atleast_2d(np.asarray(normals, float)) @ e12
+    # (p × n)·e3 of the in-plane components; the components along e3 add nothing, as e3 × e3 = 0
+    return np.column_stack([n, p[:, 0] * n[:, 1] - p[:, 1] * n[:, 0]])
 
 
 def farthest_point_subset(features: np.ndarray, k: int) -> np.ndarray:
