@@ -209,7 +209,8 @@ class CubicPieces:
 
     def integral(self) -> float:
         h = np.diff(self.x)
-        return float(np.sum(h * (self.c[:, 0] + h * (self.c[:, 1] / 2 + h * (self.c[:, 2] / 3 + h * self.c[:, 3] / 4)))))
+        c0, c1, c2, c3 = self.c.T
+        return float(np.sum(h * (c0 + h * (c1 / 2 + h * (c2 / 3 + h * c3 / 4)))))
 
 
 @dataclass
