@@ -413,69 +413,46 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         lone = {n for n, k in towards_earlier.items() if k == 1}
 
         shared_u: dict[tuple[str, str], np.ndarray] = {}
-        for batch in _independent_batches(kin.cones):
-            # sites of one batch share no part: their unions, hence their realisations, are independent
-            t0 = time.perf_counter()
-            jobs = []
-            for cone in batch:
-                site = cone.site
-                a, b = site.part_a, site.part_b
-                union = fuse(current[a], current[b])
-                if planar:
-                    ps = _planar_site(site, union, axis, spacing, current[a], current[b])
-                else:
-                    ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
-                opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
-                        else {"n_samples": samples_3d, "kinds": kinds_3d})
-                # a part held by this joint alone may come out along the joint's own u, whatever
-                # the kinematic design's direction (its box model cannot tell which way a hook opens)
-                direction = None if b in lone else kin.directions.get(b)
-                if not planar and direction is not None:
-                    # a removal direction far from the normal needs a hook sheared at least that far
-                    oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
-                    opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
-                if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
-                    opts["fixed_u"] = shared_u[(a, b)]
-                jobs.append((planar, cone, ps, _frame(system), direction, alpha_deg,
-                             kin.wrenches.get(site.index), opts, union))
-            realised = _realise_all(jobs, workers)
-            times["realization"] += time.perf_counter() - t0
-            for job, rz in zip(jobs, realised):
-                cone, union = job[1], job[-1]
-                site = cone.site
-                a, b = site.part_a, site.part_b
-                rz.site_index = site.index
-                t0 = time.perf_counter()
-                new_a, new_b, problems = _split(rz, current[a], current[b], union, planar, site)
-                times["solids"] += time.perf_counter() - t0
-                if problems:  # e.g. a joint through a thin wall left by another joint: once more, keeping further in
-                    t0 = time.perf_counter()
-                    retry = _realise_one(job[:7] + ({**job[7], "margin": RETRY_MARGIN * site.span},) + job[8:])
-                    retry.site_index = site.index
-                    times["realization"] += time.perf_counter() - t0
-                    t0 = time.perf_counter()
-                    r_a, r_b, r_problems = _split(retry, current[a], current[b], union, planar, site)
-                    times["solids"] += time.perf_counter() - t0
-                    if not r_problems:
-                        rz, new_a, new_b = retry, r_a, r_b
-                        rz.notes.append(f"first realisation not buildable ({'; '.join(problems)}); "
-                                        f"realised again with margin {RETRY_MARGIN:g} x span")
-                        problems = []
-                    elif planar or rz.feasible:
-                        t0 = time.perf_counter()
-                        new_a, new_b, problems = _split_locally(rz, current[a], current[b], union, problems, planar)
-                        times["solids"] += time.perf_counter() - t0
-                if not problems:
-                    current[a], current[b] = new_a, new_b
-                    shared_u.setdefault((a, b), np.asarray(rz.u, float))
-                if planar:
-                    half, ax = planar_exact_cone(rz.geometry)
-                else:  # sampled (Theorem 3.2: an upper bound of the exact half-angle), tilted patches too
-                    from .joint_cone import patch_joint_cone
 
-                    tc = patch_joint_cone(rz.geometry, n_samples=max(samples_3d, 400)).translational
-                    half, ax = tc.half_angle_deg, (tc.axis if tc.axis is not None else rz.geometry.u)
-                joints.append(JointDesign(site, cone, rz, float(half), np.asarray(ax, float), problems))
+        def make_job(cone, system=system, kin=kin, lone=lone, current=current, shared_u=shared_u):
+            site = cone.site
+            a, b = site.part_a, site.part_b
+            union = fuse(current[a], current[b])
+            if planar:
+                ps = _planar_site(site, union, axis, spacing, current[a], current[b])
+            else:
+                ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
+            opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
+                    else {"n_samples": samples_3d, "kinds": kinds_3d})
+            # a part held by this joint alone may come out along the joint's own u, whatever
+            # the kinematic design's direction (its box model cannot tell which way a hook opens)
+            direction = None if b in lone else kin.directions.get(b)
+            if not planar and direction is not None:
+                # a removal direction far from the normal needs a hook sheared at least that far
+                oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
+                opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
+            if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
+                opts["fixed_u"] = shared_u[(a, b)]
+            return ((planar, cone, ps, _frame(system), direction, alpha_deg, kin.wrenches.get(site.index), opts,
+                     union), current[a], current[b])
+
+        def finish(cone, bj, current=current, shared_u=shared_u, joints=joints):
+            a, b = cone.site.part_a, cone.site.part_b
+            if not bj.problems:
+                current[a], current[b] = bj.part_a, bj.part_b
+                shared_u.setdefault((a, b), np.asarray(bj.realisation.u, float))
+            joints.append(JointDesign(cone.site, cone, bj.realisation, bj.half_angle_deg, bj.axis, bj.problems))
+
+        # batches of sites that share no part, in turn; a site is built from the solids the sites
+        # before it (in this order) that share a part with it leave, so it waits only for those
+        t0 = time.perf_counter()
+        order = [c for batch in _independent_batches(kin.cones) for c in batch]
+        prep, built = _build_in_order(order, make_job, finish, planar, samples_3d, workers)
+        # the wall time after the sites' preparation, shared out by the stages' shares of the builds' time
+        wall = time.perf_counter() - t0 - prep
+        share = sum(bj.solids_s for bj in built) / max(sum(bj.total_s for bj in built), 1e-12)
+        times["realization"] += prep + wall * (1 - share)
+        times["solids"] += wall * share
         joints.sort(key=lambda j: j.site.index)
 
         t0 = time.perf_counter()
@@ -585,15 +562,117 @@ def _realise_one(job):
     return fn(cone, ps, frame, direction, alpha, wrenches=wrenches, **opts)
 
 
-def _realise_all(jobs, workers: int):
-    if workers <= 1 or len(jobs) <= 1:
-        return [_realise_one(j) for j in jobs]
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
+@dataclass
+class _BuiltJoint:
+    """One site's joint: realised, split into the two new solids (or not: ``problems``), its cone."""
 
-    light = [j[:-1] + (None,) for j in jobs]  # the OCC union stays in this process
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=mp.get_context("fork")) as pool:
-        return list(pool.map(_realise_one, light))
+    realisation: Realisation
+    part_a: object
+    part_b: object
+    problems: list[str]
+    half_angle_deg: float
+    axis: np.ndarray
+    solids_s: float  # of its time, spent on the solids (splits and their checks)
+    total_s: float
+
+
+def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int) -> _BuiltJoint:
+    """Realise the site, split the union of its two parts by the joint and check the pieces; when
+    that fails (e.g. a joint through a thin wall another joint left) realise it once more keeping
+    further in, and as the last resort build it locally over the contact."""
+    start = time.perf_counter()
+    union, site = job[-1], job[1].site
+    rz = _realise_one(job)
+    rz.site_index = site.index
+    t0 = time.perf_counter()
+    new_a, new_b, problems = _split(rz, shape_a, shape_b, union, planar, site)
+    solids_s = time.perf_counter() - t0
+    if problems:
+        retry = _realise_one(job[:7] + ({**job[7], "margin": RETRY_MARGIN * site.span},) + job[8:])
+        retry.site_index = site.index
+        t0 = time.perf_counter()
+        r_a, r_b, r_problems = _split(retry, shape_a, shape_b, union, planar, site)
+        if not r_problems:
+            rz, new_a, new_b = retry, r_a, r_b
+            rz.notes.append(f"first realisation not buildable ({'; '.join(problems)}); "
+                            f"realised again with margin {RETRY_MARGIN:g} x span")
+            problems = []
+        elif planar or rz.feasible:
+            new_a, new_b, problems = _split_locally(rz, shape_a, shape_b, union, problems, planar)
+        solids_s += time.perf_counter() - t0
+    if planar:
+        half, ax = planar_exact_cone(rz.geometry)
+    else:  # sampled (Theorem 3.2: an upper bound of the exact half-angle), tilted patches too
+        from .joint_cone import patch_joint_cone
+
+        tc = patch_joint_cone(rz.geometry, n_samples=max(samples_3d, 400)).translational
+        half, ax = tc.half_angle_deg, (tc.axis if tc.axis is not None else rz.geometry.u)
+    return _BuiltJoint(rz, new_a, new_b, problems, float(half), np.asarray(ax, float), solids_s,
+                       time.perf_counter() - start)
+
+
+def _build_remote(args):
+    """:func:`_build_joint` in a worker process; the shapes travel as binary B-reps."""
+    from .. import occ
+
+    occ.PARALLEL = False
+    job, data = args
+    shape_a, shape_b, union = occ.load_shapes(data)
+    bj = _build_joint(job[:-1] + (union,), shape_a, shape_b, *job[-1])
+    # both pieces in one B-rep, so the face they share stays shared (the contact detection uses it)
+    bj.part_a, bj.part_b = (occ.dump_shapes([bj.part_a, bj.part_b]) if not bj.problems else None), None
+    return bj
+
+
+def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, workers: int):
+    """Build the joints of ``order`` with the results of exactly the sites before each that share a
+    part with it, as a serial run in that order would, but each as soon as those are done, in
+    ``workers`` processes. ``make_job(cone)`` → (job, shape A, shape B) from the current solids;
+    ``finish(cone, built)`` takes a result. Returns (time spent in make_job, the results)."""
+    parts = [{c.site.part_a, c.site.part_b} for c in order]
+    deps = [{i for i in range(k) if parts[i] & parts[k]} for k in range(len(order))]
+    prep, built = 0.0, []
+
+    def prepared(k):
+        nonlocal prep
+        t = time.perf_counter()
+        out = make_job(order[k])
+        prep += time.perf_counter() - t
+        return out
+
+    if workers <= 1 or len(order) <= 1:
+        for k, cone in enumerate(order):
+            job, a, b = prepared(k)
+            built.append(_build_joint(job, a, b, planar, samples_3d))
+            finish(cone, built[-1])
+        return prep, built
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from ..occ import dump_shapes, load_shapes
+
+    done, running, inputs = set(), {}, {}
+    n = min(workers, len(order))
+    with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as pool:
+        while len(done) < len(order):
+            for k in range(len(order)):
+                if len(running) >= n:
+                    break
+                if k not in done and k not in running.values() and deps[k] <= done:
+                    job, a, b = prepared(k)
+                    inputs[k] = (a, b)
+                    payload = (job[:-1] + ((planar, samples_3d),), dump_shapes([a, b, job[-1]]))
+                    running[pool.submit(_build_remote, payload)] = k
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in sorted(finished, key=running.get):
+                k = running.pop(fut)
+                bj = fut.result()
+                a, b = inputs.pop(k)
+                bj.part_a, bj.part_b = load_shapes(bj.part_a) if bj.part_a is not None else (a, b)
+                built.append(bj)
+                finish(order[k], bj)
+                done.add(k)
+    return prep, built
 
 
 def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite):

@@ -164,3 +164,25 @@ def test_local_patch_split_matches_the_extended_split_and_spares_the_rest():
     chk2 = S.check_split(res2, L, B2)
     assert chk2.ok, chk2.problems
     assert S.volume(res2.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
+
+
+def test_split_pieces_cross_processes_exactly_and_keep_their_shared_face():
+    """What a design worker sends back: both pieces in one binary B-rep. The volumes come back
+    exact, and the cut face stays one face of both; sent apart, they would share none."""
+    from freecad_cone.occ import dump_shapes, load_shapes
+
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, 1.5, 2.0))
+    _, _, res, _, chk = split_planar(p)
+    assert chk.ok, chk.problems
+
+    def shared(a, b):
+        fb = S.sub_shapes(b, S.TopAbs_FACE)
+        return sum(any(f.IsSame(g) for g in fb) for f in S.sub_shapes(a, S.TopAbs_FACE))
+
+    assert shared(res.part_a, res.part_b) >= 1
+    a, b = load_shapes(dump_shapes([res.part_a, res.part_b]))
+    assert S.volume(a) == S.volume(res.part_a) and S.volume(b) == S.volume(res.part_b)
+    assert S.is_valid(a) and S.is_valid(b)
+    assert shared(a, b) == shared(res.part_a, res.part_b)
+    (a1,), (b1,) = load_shapes(dump_shapes([res.part_a])), load_shapes(dump_shapes([res.part_b]))
+    assert shared(a1, b1) == 0
