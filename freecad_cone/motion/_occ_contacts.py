@@ -12,7 +12,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
 from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.BRepTools import BRepTools
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
-from OCP.GeomAbs import GeomAbs_Line
+from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Trsf, gp_Vec
 from OCP.ShapeAnalysis import ShapeAnalysis_Surface
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_IN, TopAbs_ON, TopAbs_REVERSED
@@ -24,6 +24,7 @@ from . import shapes as S
 from .cones import sample_joint
 
 COARSE = 9
+NORMAL_GRID = 17
 
 
 def _translate(shape, vec):
@@ -93,12 +94,21 @@ class _FaceSampler:
         self.surface = BRep_Tool.Surface_s(face)
         self._fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
         self._analysis = None
+        self._plane = None  # (origin, x, y, z) of a plane: its projection in closed form
+        if self.adaptor.GetType() == GeomAbs_Plane:
+            ax = self.adaptor.Plane().Position()
+            self._plane = tuple(np.array([d.X(), d.Y(), d.Z()]) for d in
+                                (ax.Location(), ax.XDirection(), ax.YDirection(), ax.Direction()))
 
     def inside(self, u, v, tol=1e-9) -> bool:
         return self._fclass.Perform(gp_Pnt2d(u, v)) in (TopAbs_IN, TopAbs_ON)
 
     def project(self, p, tol: float):
         """(u, v, distance) of the point of the surface nearest to p."""
+        if self._plane is not None:  # P(u, v) = O + u·X + v·Y: ~20× faster than ShapeAnalysis_Surface
+            o, x, y, z = self._plane
+            d = np.asarray(p, float) - o
+            return float(d @ x), float(d @ y), abs(float(d @ z))
         if self._analysis is None:
             self._analysis = ShapeAnalysis_Surface(self.surface)
         pnt = gp_Pnt(*p)
@@ -106,6 +116,9 @@ class _FaceSampler:
         return uv.X(), uv.Y(), self._analysis.Gap()
 
     def point_normal_jacobian(self, u, v):
+        if self._plane is not None:
+            o, x, y, z = self._plane
+            return o + u * x + v * y, (-z if self.flip else z), 1.0
         props = BRepLProp_SLProps(self.adaptor, u, v, 1, 1e-9)
         if not props.IsNormalDefined():
             return None
@@ -113,6 +126,39 @@ class _FaceSampler:
         jac = props.D1U().Crossed(props.D1V()).Magnitude()
         nv = np.array([n.X(), n.Y(), n.Z()])
         return np.array([p.X(), p.Y(), p.Z()]), (-nv if self.flip else nv), jac
+
+
+def same_face(fa, fb, tol: float, n: int = 3) -> bool:
+    """Whether B's face is A's face over again, geometrically (the same face of two B-reps that
+    do not share it: a piece made in another process). Checked on an n × n grid of A's points:
+    each on B's face within ``tol``, with the opposite normal; the callers have already compared
+    areas and bounding boxes."""
+    s_a, s_b = _FaceSampler(fa), _FaceSampler(fb)
+    umin, umax, vmin, vmax = BRepTools.UVBounds_s(fa)
+    seen = 0
+    for u in np.linspace(umin, umax, n + 2)[1:-1]:
+        for v in np.linspace(vmin, vmax, n + 2)[1:-1]:
+            if not s_a.inside(u, v):
+                continue
+            pnj = s_a.point_normal_jacobian(u, v)
+            if pnj is None:
+                continue
+            uu, vv, gap = s_b.project(pnj[0], tol)
+            q = s_b.point_normal_jacobian(uu, vv) if gap <= tol and s_b.inside(uu, vv) else None
+            if q is None or pnj[1] @ q[1] > -1.0 + 1e-9:
+                return False
+            seen += 1
+    return seen > 0
+
+
+def normal_samples(face, n: int = NORMAL_GRID) -> np.ndarray:
+    """Outward unit normals on an n × n grid over the face's whole (u, v) rectangle: a superset of
+    the face's own normals up to the sampling, for the opposite-normals prefilter."""
+    fs = _FaceSampler(face)
+    umin, umax, vmin, vmax = BRepTools.UVBounds_s(face)
+    out = [q[1] for u in np.linspace(umin, umax, n) for v in np.linspace(vmin, vmax, n)
+           if (q := fs.point_normal_jacobian(u, v)) is not None]
+    return np.array(out).reshape(-1, 3)
 
 
 def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: float, diag: float,

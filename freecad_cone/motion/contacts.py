@@ -178,6 +178,34 @@ class _FaceInfo:
     box: tuple
     plane: tuple | None
     area: float
+    _normals: np.ndarray | None = None
+
+    def normals(self) -> np.ndarray:
+        """Outward normals sampled over the face (its plane's one normal for a planar face)."""
+        if self._normals is None:
+            from . import _occ_contacts as occ
+
+            self._normals = (self.plane[1][None, :] if self.plane is not None
+                             else occ.normal_samples(self.face))
+        return self._normals
+
+
+def _identical(fa: _FaceInfo, fb: _FaceInfo, tol: float) -> bool:
+    """The same face in two B-reps that do not share it (``IsSame`` fails): equal areas and boxes,
+    and A's points on B's face with opposite normals (:func:`_occ_contacts.same_face`)."""
+    from . import _occ_contacts as occ
+
+    if abs(fa.area - fb.area) > 1e-9 * max(fa.area, fb.area):
+        return False
+    if max(np.max(np.abs(fa.box[0] - fb.box[0])), np.max(np.abs(fa.box[1] - fb.box[1]))) > tol:
+        return False
+    return occ.same_face(fa.face, fb.face, tol)
+
+
+#: a pair with a curved face whose sampled normals are nowhere within 60° of opposite cannot be
+#: in area contact (opposite within ANGLE_TOL_DEG): rejected before any projection. Between two
+#: samples of the 17 × 17 grid a normal would have to turn by ~59° for that to miss a contact.
+OPPOSITE_PREFILTER = 0.5
 
 
 def _face_infos(shape) -> list[_FaceInfo]:
@@ -221,7 +249,7 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
             # a face the two shapes share (both pieces of a split keep the cut face) is their whole
             # contact there: no other face of the other shape can overlap it in area
             same = {(ka, kb) for ka, fa in enumerate(fa_list) for kb, fb in enumerate(fb_list)
-                    if fa.face.IsSame(fb.face)}
+                    if fa.face.IsSame(fb.face) or _identical(fa, fb, tol)}
             taken_a, taken_b = {ka for ka, _ in same}, {kb for _, kb in same}
             for ka, fa in enumerate(fa_list):
                 for kb, fb in enumerate(fb_list):
@@ -236,6 +264,8 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
                         if not shared and (ka in taken_a or kb in taken_b):
                             continue
                         if not _overlap(fa.box, fb.box, tol):
+                            continue
+                        if not shared and -np.min(fa.normals() @ fb.normals().T) < OPPOSITE_PREFILTER:
                             continue
                         res = occ.curved_contact(fa, fb, tol, cos_tol, samples, min_area, diag, shared)
                     if res is None:

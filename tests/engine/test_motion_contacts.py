@@ -109,3 +109,62 @@ def test_from_assembly_places_local_breps():
     asm.parts["Block"].brep = None
     with pytest.raises(ModelError, match="no BREP"):
         from_assembly(asm)
+
+
+def test_plane_projection_in_closed_form_equals_occ():
+    """The contact sampler projects onto planes in closed form; it must give OCC's answers
+    (ShapeAnalysis_Surface.ValueOfUV, BRepLProp_SLProps) on a located, rotated box."""
+    from OCP.BRepLProp import BRepLProp_SLProps
+    from OCP.gp import gp_Pnt
+    from OCP.ShapeAnalysis import ShapeAnalysis_Surface
+
+    from freecad_cone.design import solids as DSol
+    from freecad_cone.motion import _occ_contacts as C
+    from freecad_cone.motion.samples import box, rotated
+
+    shape = rotated(box(-30, -20, -10, 60, 40, 10), (0.3, 1, 0.2), 17).wrapped
+    rng = np.random.default_rng(0)
+    faces = DSol.sub_shapes(shape, DSol.TopAbs_FACE)
+    assert len(faces) == 6
+    for f in faces:
+        fs = C._FaceSampler(f)
+        assert fs._plane is not None
+        sa = ShapeAnalysis_Surface(fs.surface)
+        for p in rng.uniform(-40, 40, (20, 3)):
+            uv = sa.ValueOfUV(gp_Pnt(*p), 1e-9)
+            assert np.allclose(fs.project(p, 1e-9), (uv.X(), uv.Y(), sa.Gap()), atol=1e-12, rtol=0)
+        for u, v in rng.uniform(-20, 20, (10, 2)):
+            p, n, jac = fs.point_normal_jacobian(u, v)
+            props = BRepLProp_SLProps(fs.adaptor, u, v, 1, 1e-9)
+            q, m = props.Value(), props.Normal()
+            assert np.allclose(p, (q.X(), q.Y(), q.Z()), atol=1e-12, rtol=0)
+            assert np.allclose(n, np.array([m.X(), m.Y(), m.Z()]) * (-1 if fs.flip else 1), atol=1e-14, rtol=0)
+            assert jac == pytest.approx(props.D1U().Crossed(props.D1V()).Magnitude(), abs=1e-14)
+
+
+def test_a_face_two_breps_do_not_share_is_found_as_one_contact():
+    """The pieces of a split share the cut face; copies made apart (as a worker process returns a
+    joint's pieces next to a part built by another) do not. The contacts must be the same:
+    found as the same face geometrically (equal areas and boxes, points on both)."""
+    from freecad_cone.design import solids as DSol
+    from freecad_cone.design.profiles import PlanarProfile
+    from freecad_cone.occ import dump_shapes, load_shapes
+
+    X, Y, Z = np.eye(3)
+    A, B = DSol.box((0, 0, -4), (10, 3, 4)), DSol.box((0, 0, 0), (10, 3, 5))
+    prof = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, 1.5, 2.0))
+    tool, _ = DSol.planar_joint_tool(prof, DSol.fuse(A, B))
+    res = DSol.split_union(A, B, tool)
+    (a,), (b,) = load_shapes(dump_shapes([res.part_a])), load_shapes(dump_shapes([res.part_b]))
+    fa, fb = DSol.sub_shapes(a, DSol.TopAbs_FACE), DSol.sub_shapes(b, DSol.TopAbs_FACE)
+    assert not any(f.IsSame(g) for f in fa for g in fb)
+
+    def key(rep):
+        return sorted((c.face_a, c.face_b, round(c.area, 9), len(c.points), c.kind) for c in rep.contacts)
+
+    shared = find_contacts([("A", res.part_a), ("B", res.part_b)])
+    apart = find_contacts([("A", a), ("B", b)])
+    assert len(shared.contacts) == 1 and shared.contacts[0].kind == "curved"
+    assert shared.contacts[0].area == pytest.approx(3.0 * prof.length(), rel=1e-4)  # sampled quadrature
+    assert key(apart) == key(shared)
+    assert np.allclose(apart.contacts[0].points, shared.contacts[0].points, atol=1e-12)
