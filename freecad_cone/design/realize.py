@@ -53,6 +53,10 @@ MIN_RADIUS = 0.0
 MAX_RADIUS_FRACTION = 0.05
 NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
 GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
+#: 2D: a feasible n-type joint this close to V̄ (unit normals within ~0.6° of its cone) is kept
+#: without searching the z-type. On the towers and the stack the z-type then never won (the n-type's
+#: smaller sharpness decides), and searching it doubled those joints' realisation time
+Z_WORTH_DISTANCE = 1e-4
 FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
 FACE_WEIGHT = 1e-2
 WRENCH_MARGIN = 0.03  # Σ dist below which V ⊆ V̄ counts as met
@@ -287,7 +291,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
             continue
         if found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3]):
             found = rz
-        if found[3][4] <= GOOD_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
+        if found[3][4] <= Z_WORTH_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
             break
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
