@@ -49,6 +49,12 @@ MIN_ROTATION_FRACTION = 0.25
 ROBUST_TILT_DEG = 1.0
 TWIST_MAX = 0.5  # moment/(normal force × length scale) a 3D joint may resist about its normal
 ENERGY_TOL = 1e-9  # relative energy counted as equilibrium by the kinematic model
+#: IPOPT iterations of phase 1 with the exact Hessian (the gravity designs). Its objective's tiny
+#: aperture term (1e-6) keeps IPOPT from converging: it ran to 3000 iterations on the towers
+#: (0.8 s) with the energy at 1e-10 long before; phase 2 maximises the apertures anyway. With 600
+#: every bench case gives the same design (300 changed the diagonal overhang's). Single-key
+#: designs (L-BFGS phase 1) keep 3000: at 600 the sphere's design lost its interlocking
+PHASE1_MAX_ITER = 600
 
 
 @dataclass
@@ -408,7 +414,8 @@ class KinematicDesign:
             f_obj = -aperture_sum
         X = ca.vertcat(*x)
         G = ca.vertcat(*g_expr) if g_expr else ca.SX(0, 1)
-        opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
+        max_iter = PHASE1_MAX_ITER if phase == 1 and self.hessian == "exact" else 3000
+        opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
                 "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-8}
         if (hessian or self.hessian) != "exact":
             opts["ipopt.hessian_approximation"] = hessian or self.hessian

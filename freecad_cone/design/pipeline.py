@@ -403,7 +403,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
 
         current = dict(original)
         joints = []
-        from .solids import fuse
 
         towards_earlier = {}
         for c in kin.cones:
@@ -415,13 +414,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         shared_u: dict[tuple[str, str], np.ndarray] = {}
 
         def make_job(cone, system=system, kin=kin, lone=lone, current=current, shared_u=shared_u):
+            """The site's job without its OCC part (the union and its boundary samples: the worker's)."""
             site = cone.site
             a, b = site.part_a, site.part_b
-            union = fuse(current[a], current[b])
-            if planar:
-                ps = _planar_site(site, union, axis, spacing, current[a], current[b])
-            else:
-                ps = _patch_site(site, union, 2 * spacing, current[a], current[b])
             opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
                     else {"n_samples": samples_3d, "kinds": kinds_3d})
             # a part held by this joint alone may come out along the joint's own u, whatever
@@ -433,8 +428,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
             if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
                 opts["fixed_u"] = shared_u[(a, b)]
-            return ((planar, cone, ps, _frame(system), direction, alpha_deg, kin.wrenches.get(site.index), opts,
-                     union), current[a], current[b])
+            job = (planar, cone, None, _frame(system), direction, alpha_deg, kin.wrenches.get(site.index), opts, None)
+            return job, current[a], current[b]
 
         def finish(cone, bj, current=current, shared_u=shared_u, joints=joints):
             a, b = cone.site.part_a, cone.site.part_b
@@ -447,7 +442,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         # before it (in this order) that share a part with it leave, so it waits only for those
         t0 = time.perf_counter()
         order = [c for batch in _independent_batches(kin.cones) for c in batch]
-        prep, built = _build_in_order(order, make_job, finish, planar, samples_3d, workers)
+        site_args = (axis, spacing) if planar else (2 * spacing,)
+        prep, built = _build_in_order(order, make_job, finish, planar, samples_3d, site_args, workers)
         # the wall time after the sites' preparation, shared out by the stages' shares of the builds' time
         wall = time.perf_counter() - t0 - prep
         share = sum(bj.solids_s for bj in built) / max(sum(bj.total_s for bj in built), 1e-12)
@@ -576,12 +572,18 @@ class _BuiltJoint:
     total_s: float
 
 
-def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int) -> _BuiltJoint:
-    """Realise the site, split the union of its two parts by the joint and check the pieces; when
-    that fails (e.g. a joint through a thin wall another joint left) realise it once more keeping
-    further in, and as the last resort build it locally over the contact."""
+def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args) -> _BuiltJoint:
+    """Prepare the site (the union of its two parts and its boundary samples: ``site_args``),
+    realise it, split the union by the joint and check the pieces; when that fails (e.g. a joint
+    through a thin wall another joint left) realise it once more keeping further in, and as the
+    last resort build it locally over the contact."""
+    from .solids import fuse
+
     start = time.perf_counter()
-    union, site = job[-1], job[1].site
+    site = job[1].site
+    union = fuse(shape_a, shape_b)
+    ps = (_planar_site if planar else _patch_site)(site, union, *site_args, shape_a, shape_b)
+    job = job[:2] + (ps,) + job[3:8] + (union,)
     rz = _realise_one(job)
     rz.site_index = site.index
     t0 = time.perf_counter()
@@ -616,15 +618,15 @@ def _build_remote(args):
     from .. import occ
 
     occ.PARALLEL = False
-    job, data = args
-    shape_a, shape_b, union = occ.load_shapes(data)
-    bj = _build_joint(job[:-1] + (union,), shape_a, shape_b, *job[-1])
+    job, data, rest = args
+    shape_a, shape_b = occ.load_shapes(data)
+    bj = _build_joint(job, shape_a, shape_b, *rest)
     # both pieces in one B-rep, so the face they share stays shared (the contact detection uses it)
     bj.part_a, bj.part_b = (occ.dump_shapes([bj.part_a, bj.part_b]) if not bj.problems else None), None
     return bj
 
 
-def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, workers: int):
+def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site_args, workers: int):
     """Build the joints of ``order`` with the results of exactly the sites before each that share a
     part with it, as a serial run in that order would, but each as soon as those are done, in
     ``workers`` processes. ``make_job(cone)`` → (job, shape A, shape B) from the current solids;
@@ -643,7 +645,7 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, work
     if workers <= 1 or len(order) <= 1:
         for k, cone in enumerate(order):
             job, a, b = prepared(k)
-            built.append(_build_joint(job, a, b, planar, samples_3d))
+            built.append(_build_joint(job, a, b, planar, samples_3d, site_args))
             finish(cone, built[-1])
         return prep, built
     import multiprocessing as mp
@@ -661,7 +663,7 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, work
                 if k not in done and k not in running.values() and deps[k] <= done:
                     job, a, b = prepared(k)
                     inputs[k] = (a, b)
-                    payload = (job[:-1] + ((planar, samples_3d),), dump_shapes([a, b, job[-1]]))
+                    payload = (job, dump_shapes([a, b]), (planar, samples_3d, site_args))
                     running[pool.submit(_build_remote, payload)] = k
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for fut in sorted(finished, key=running.get):
@@ -684,7 +686,7 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
         else:
             big = _grown_polygon(site, union)
             tool, _ = patch_joint_shell(rz.geometry, big)
-        res = split_union(shape_a, shape_b, tool)
+        res = split_union(shape_a, shape_b, tool, union=union)
         chk = check_split(res, shape_a, shape_b)
         problems = list(chk.problems)
     except (RuntimeError, ValueError) as exc:

@@ -490,9 +490,10 @@ def _side_of(piece, shape_a, shape_b) -> str:
     return "a" if common_volume(piece, shape_a) >= 0.5 * volume(piece) else "b"
 
 
-def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0) -> SplitResult:
-    """Split A ∪ B by ``tool``; each resulting solid goes to the original it overlaps most."""
-    union = fuse(shape_a, shape_b)
+def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0, union=None) -> SplitResult:
+    """Split A ∪ B by ``tool``; each resulting solid goes to the original it overlaps most.
+    ``union``: :func:`fuse` (A, B), when the caller has it."""
+    union = fuse(shape_a, shape_b) if union is None else union
     pieces = boolean(BRepAlgoAPI_Splitter(), [union], [tool], fuzzy)
     if pieces is None:
         raise RuntimeError("splitter failed")
