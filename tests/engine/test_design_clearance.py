@@ -1,5 +1,7 @@
 """Clearance for printed/milled cone joints (issue 6, export-step --clearance): B inset by the gap."""
 
+import functools
+
 import numpy as np
 import pytest
 from OCP.BRep import BRep_Tool
@@ -127,3 +129,50 @@ def test_bad_input_and_failed_checks():
     chk = C.check_clearance(A, B, B, 0.1, faces)
     assert not chk.ok and chk.distance == pytest.approx(0.0, abs=1e-9)
     assert any("minimum distance" in m for m in chk.problems) and any("B lost 0" in m for m in chk.problems)
+
+
+@functools.cache
+def designed_3d(case):
+    """(slab, b) as the 3D design leaves them: case "slope-n", "diagonal-n" or "diagonal-z"."""
+    from freecad_cone.design.pipeline import design_assembly
+    from freecad_cone.motion.samples import box, rotated
+
+    if case.startswith("slope"):
+        shapes = [("slab", rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)),
+                  ("b", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))]
+    else:
+        shapes = [("slab", box(0, 0, 0, 20, 20, 10)), ("b", box(10.8, 10.8, 10, 20, 20, 10))]
+    r = design_assembly(shapes=[(n, s.wrapped) for n, s in shapes], grounded=["slab"], alpha_deg=5.0,
+                        joint_type=case[-1])
+    (j,) = r.joints
+    assert j.realisation.kind == f"patch-{case[-1]}" and not j.split_problems
+    return r.parts["slab"], r.parts["b"]
+
+
+KNOWN_CLEARANCE_FAILURES = {
+    ("slope-n", "slab"): "removes 5.2 % more than gap x joint area; the check allows 4.5 % here",
+    ("diagonal-z", "b"): "the inset part comes out as 2 solids, one of them invalid (ridge/valley 6 mm deep on 8 mm)",
+    ("diagonal-z", "slab"): "the inset part comes out as 2 solids (ridge/valley 6 mm deep on 8 mm)",
+}
+
+
+@pytest.mark.parametrize("case,side", [
+    pytest.param(c, s, marks=[pytest.mark.xfail(strict=True, reason=KNOWN_CLEARANCE_FAILURES[(c, s)])]
+                 if (c, s) in KNOWN_CLEARANCE_FAILURES else [])
+    for c in ("slope-n", "diagonal-n", "diagonal-z") for s in ("b", "slab")])
+def test_designed_3d_patch_joint_takes_a_clearance(case, side):
+    """export-step --clearance on what the 3D design writes (not a test patch): each part of the
+    designed slope and diagonal overhang inset by 0.1 mm in turn. The known failures are strict
+    xfails (recorded in docs/design.md): a fix makes them pass, and this test then fails until
+    they are unmarked."""
+    slab, b = designed_3d(case)
+    other, inset_part = (slab, b) if side == "b" else (b, slab)
+    gap = 0.1
+    res = C.inset(other, inset_part, gap)
+    c = res.check
+    assert c.ok, c.problems
+    assert res.faces >= 1 and c.valid_b and c.solids_b == 1 and c.overlap_volume < 1e-9
+    assert gap * (1 - C.PLANE_SHIFT) * (1 - 1e-6) <= c.distance <= gap * (1 + 1e-4)
+    # more than gap × area only by the wedges at the kinks, within the check's edge-length bound
+    excess = (c.volume_removed - c.expected_removed) / c.expected_removed
+    assert -1e-3 < excess <= 0.01 + gap * c.edge_length / c.joint_area
