@@ -25,6 +25,23 @@ def test_warm_started_distances_equal_nnls_on_a_moving_cone(dim, m):
     assert cd.warm_hits > 0.5 * 60 * len(faces) and cd.cold_solves >= len(faces)
 
 
+def test_repaired_active_sets_equal_nnls_on_a_fast_moving_cone():
+    """A cone that moves 10× more per call: many remembered sets are off by a column or two and
+    are repaired by the batched Lawson–Hanson steps, the rest go to nnls; all equal nnls."""
+    rng = np.random.default_rng(7)
+    a0 = rng.normal(size=(6, 200))
+    a0[0] += 2.0
+    faces = rng.normal(size=(50, 6))
+    faces /= np.linalg.norm(faces, axis=1, keepdims=True)
+    cd = ConeDistances()
+    for step in range(40):
+        a = a0 + 1e-2 * (step % 7) * rng.normal(size=a0.shape)
+        each = cd.each(a, faces)
+        ref = np.array([nnls(a, f)[1] ** 2 for f in faces])
+        assert np.allclose(each, ref, rtol=1e-10, atol=1e-14)
+    assert cd.repaired > 50 and cd.warm_hits > 0 and cd.cold_solves > len(faces)
+
+
 def test_inside_and_polar_right_hand_sides():
     a = np.eye(3)  # the positive octant
     cd = ConeDistances()
