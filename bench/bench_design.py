@@ -1,7 +1,7 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
-    python bench/bench_design.py [--quick] [--sphere]   (engine venv; ~3 min, --quick ~30 s;
-                                                         --sphere adds Fig. 16c, ~5 min)
+    python bench/bench_design.py [--quick] [--sphere]   (engine venv; ~40 s, --quick ~5 s;
+                                                         --sphere adds Fig. 16c, ~70 s)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
