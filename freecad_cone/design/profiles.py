@@ -130,9 +130,11 @@ class CubicPieces:
     (y' = 0) at both ends, as per-interval coefficients y = c0 + c1 t + c2 t² + c3 t³, t = x − x_i.
 
     It is the spline ``make_interp_spline(x, y, k=3, bc_type=ends)`` builds (tested to agree to
-    1e-12), written out because the realiser builds ~10⁴ of them per joint: scipy takes ~0.35 ms
-    to build one and find its extremes (Python overhead on 5 points), this ~0.04 ms. The exact
-    extremes come from the roots of each piece's derivative in closed form.
+    1e-12 relative; 4e-14 seen), written out because the realiser builds ~10⁴ of them per joint:
+    scipy takes ~0.17 ms to build one and find its extremes (Python overhead on 5 points), this
+    ~13 µs. The exact extremes come from the roots of each piece's derivative in closed form.
+    The coefficients are kept as plain floats (``_c``, ``_h``: the extremes loop over them) and
+    as an array (``c``: vectorised evaluation).
     """
 
     def __init__(self, x, y, ends: str = "natural"):

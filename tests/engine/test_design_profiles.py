@@ -186,3 +186,33 @@ def test_z_type_patch_interpolates_and_is_the_closed_form_ridge_and_valley(axis)
     assert p.volume_above_base() == pytest.approx(9 / 32 * (h1 - h2) * l1 * l2, rel=1e-12)
     with pytest.raises(ValueError, match="axis"):
         BicubicPatch.z_type([0, 0, 0], X, Y, l1, l2, h1, h2, 2)
+
+
+@pytest.mark.parametrize("ends", ["natural", "clamped"])
+def test_cubic_pieces_are_scipys_spline_with_exact_extremes(ends):
+    """profiles.CubicPieces (the realiser's fast spline) against scipy's make_interp_spline and a
+    PPoly root search for the extremes of y and y', on random nodes (some nearly coincident)."""
+    from scipy.interpolate import PPoly, make_interp_spline
+
+    from freecad_cone.design.profiles import CubicPieces
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        x = np.sort(rng.uniform(0, 10, rng.integers(4, 8)))
+        y = rng.normal(size=len(x))
+        sp, cp = make_interp_spline(x, y, k=3, bc_type=ends), CubicPieces(x, y, ends)
+        xq = np.linspace(x[0], x[-1], 97)
+        for nu in range(3):
+            ref = sp(xq, nu)
+            assert np.max(np.abs(cp(xq, nu) - ref)) <= 1e-12 * max(1.0, np.max(np.abs(ref)))
+        v, dv = cp.values_and_slopes(xq)
+        assert np.array_equal(v, cp(xq)) and np.array_equal(dv, cp(xq, 1))
+        for nu in (0, 1):
+            pp = PPoly.from_spline(sp).derivative(nu) if nu else PPoly.from_spline(sp)
+            roots = pp.derivative().roots(extrapolate=False)
+            cand = np.concatenate([x, [t for t in np.atleast_1d(roots) if x[0] <= t <= x[-1]]])
+            lo, hi = cp.extremes(nu)
+            scale = max(1.0, np.max(np.abs(pp(cand))))
+            assert lo == pytest.approx(np.min(pp(cand)), abs=1e-12 * scale)
+            assert hi == pytest.approx(np.max(pp(cand)), abs=1e-12 * scale)
+        assert cp.integral() == pytest.approx(sp.integrate(x[0], x[-1]), rel=1e-11, abs=1e-12)
