@@ -15,7 +15,8 @@ falls to zero at the rectangle's corners. So B is cut by one slab per shared fac
 * planar faces: a prism of the face along its normal (exact). The face is first grown by a
   margin across every edge (:func:`_grown_plane_face`): outwards, so that the slab crosses B's side
   faces instead of ending on them, and into its holes, where it fills the wedge that two slabs
-  leave where B wraps around A at a kink;
+  leave where B wraps around A at a kink; but by the gap only where B's face goes on in the same
+  plane (:func:`_plane_slab_base`);
 * curved faces: the face thickened by ``gap`` (``BRepOffset_MakeOffset`` with thickening — one
   smooth face, which it handles), extended within its surface's own parameter range (the joint
   tools of :mod:`.solids` are larger than the parts; a patch is not, the ring grows into it).
@@ -27,6 +28,9 @@ Next to a patch the slabs' tops would touch tangentially at the patch corners (t
 to the ring there), which OCC's booleans do not survive: the planar slab is made
 ``PLANE_SHIFT`` (0.2 %) thinner when the patch rises into B and that much thicker when it dips out
 of B, so the two tops never meet.
+
+B is cut by the union of the slabs: cut by them as separate tools, OCC's Boolean left a deep
+z-type patch's slab in B as a second solid.
 
 The thickened faces are ``Geom_OffsetSurface``s, on which OCC's volume integration is unreliable
 (it moved by 0.5 % with the requested accuracy on the test joints); ``ShapeCustom.ConvertToBSpline``
@@ -49,7 +53,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
-from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepGProp import BRepGProp
@@ -73,8 +77,9 @@ from OCP.TopAbs import (
     TopAbs_SOLID,
     TopAbs_WIRE,
 )
-from OCP.TopExp import TopExp_Explorer
+from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
 from ..occ import boolean
 from . import solids as S
@@ -234,14 +239,55 @@ def _thicken(face, offset: float):
     return mo.Shape()
 
 
-def _layer(face, gap: float, margin: float):
-    """The slab of thickness ``gap`` on B's side of one of B's faces (B's faces point out of B).
+def _coplanar_neighbours(shape_b, face, faces) -> list:
+    """B's planar faces that continue ``face``'s plane across one of its edges and are not in ``faces``."""
+    ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(shape_b, TopAbs_EDGE, TopAbs_FACE, ancestors)
+    pnt, n = _outward_normal_plane(face)
+    p0 = np.array([pnt.X(), pnt.Y(), pnt.Z()])
+    tol = 1e-7 * max(1.0, _diag(shape_b))
+    out = []
+    for e in _edges(face):
+        if not ancestors.Contains(e):
+            continue
+        for g in ancestors.FindFromKey(e):
+            g = TopoDS.Face_s(g)
+            if any(g.IsSame(x) for x in (face, *faces, *out)):
+                continue
+            if BRepAdaptor_Surface(g, False).GetType() != GeomAbs_Plane:
+                continue
+            q, ng = _outward_normal_plane(g)
+            if ng @ n > 1.0 - 1e-9 and abs((np.array([q.X(), q.Y(), q.Z()]) - p0) @ n) < tol:
+                out.append(g)
+    return out
+
+
+def _plane_slab_base(face, shape_b, faces, gap: float, margin: float):
+    """The planar face's slab base: grown by ``margin`` across every edge, except by ``gap`` only
+    where B's boundary goes on in the same plane (a joint face inside a larger face of B, as on a
+    slab that a block stands on). There the inset is a step in B's face, and it must reach ``gap``
+    beyond the joint for A's edge to be ``gap`` from B; more would remove volume for nothing (it
+    was 5.2 % over gap × area on the 3D slope's slab with the margin everywhere)."""
+    grown = _grown_plane_face(face, margin)
+    beside = _coplanar_neighbours(shape_b, face, faces)
+    if not beside:
+        return grown
+    beyond = boolean(BRepAlgoAPI_Cut(), beside, [_grown_plane_face(face, gap)])
+    base = boolean(BRepAlgoAPI_Cut(), [grown], [beyond]) if beyond is not None else None
+    if base is None:
+        raise ClearanceError(f"cannot trim a planar joint face's slab (area {S.area(face):.4g}) to B's boundary")
+    return base
+
+
+def _layer(face, gap: float, margin: float, base=None):
+    """The slab of thickness ``gap`` on B's side of one of B's faces (B's faces point out of B);
+    ``base``: a planar face's grown face, when not :func:`_extended_face`'s.
 
     A curved face's slab starts ``OVERSHOOT·gap`` on A's side of the face, inside A: a slab whose
     base coincides with B's face made the cut fail on the patch joints at gaps below 0.1 mm. That
     needs the offset of an offset surface, which OCC only builds on C2 surfaces; on C1 surfaces (the
     joint faces may have double knots) the slab starts on the face."""
-    ext = _extended_face(face, margin)
+    ext = _extended_face(face, margin) if base is None else base
     if BRepAdaptor_Surface(face, False).GetType() == GeomAbs_Plane:
         _, n = _outward_normal_plane(face)
         return BRepPrimAPI_MakePrism(ext, gp_Vec(*(-gap * n))).Shape()
@@ -289,7 +335,8 @@ def clearance_tools(shape_b, faces, gap: float) -> list:
     tools = []
     for f in faces:
         if BRepAdaptor_Surface(f, False).GetType() == GeomAbs_Plane:
-            tools.append(_layer(f, gap * (1.0 - PLANE_SHIFT * _neighbour_side(f, faces)), margin))
+            g = gap * (1.0 - PLANE_SHIFT * _neighbour_side(f, faces))
+            tools.append(_layer(f, g, margin, _plane_slab_base(f, shape_b, faces, gap, margin)))
         else:
             tools.append(_layer(f, gap, margin))
     return tools
@@ -356,6 +403,13 @@ def inset(shape_a, shape_b, gap: float) -> ClearanceResult:
     if not faces:
         raise ClearanceError("the parts share no surface: nothing to inset")
     tools = clearance_tools(shape_b, faces, gap)
+    if len(tools) > 1:
+        # one tool: cut by the ring's slab and the deep z-type patch's slab together (they overlap
+        # where the ring is grown into the patch), OCC's Boolean left the patch's slab in B as a
+        # second solid, on either part; cut by their union it gives one valid solid
+        tools = [boolean(BRepAlgoAPI_Fuse(), tools[:1], tools[1:])]
+        if tools[0] is None:
+            raise ClearanceError("fusing the clearance layers of the joint faces failed")
     cut = boolean(BRepAlgoAPI_Cut(), [shape_b], tools)
     if cut is None:
         raise ClearanceError("cutting the clearance layer out of B failed")

@@ -149,22 +149,14 @@ def designed_3d(case):
     return r.parts["slab"], r.parts["b"]
 
 
-KNOWN_CLEARANCE_FAILURES = {
-    ("slope-n", "slab"): "removes 5.2 % more than gap x joint area; the check allows 4.5 % here",
-    ("diagonal-z", "b"): "the inset part comes out as 2 solids, one of them invalid (ridge/valley 6 mm deep on 8 mm)",
-    ("diagonal-z", "slab"): "the inset part comes out as 2 solids (ridge/valley 6 mm deep on 8 mm)",
-}
-
-
-@pytest.mark.parametrize("case,side", [
-    pytest.param(c, s, marks=[pytest.mark.xfail(strict=True, reason=KNOWN_CLEARANCE_FAILURES[(c, s)])]
-                 if (c, s) in KNOWN_CLEARANCE_FAILURES else [])
-    for c in ("slope-n", "diagonal-n", "diagonal-z") for s in ("b", "slab")])
+@pytest.mark.parametrize("case", ["slope-n", "diagonal-n", "diagonal-z"])
+@pytest.mark.parametrize("side", ["b", "slab"])
 def test_designed_3d_patch_joint_takes_a_clearance(case, side):
     """export-step --clearance on what the 3D design writes (not a test patch): each part of the
-    designed slope and diagonal overhang inset by 0.1 mm in turn. The known failures are strict
-    xfails (recorded in docs/design.md): a fix makes them pass, and this test then fails until
-    they are unmarked."""
+    designed slope and diagonal overhang inset by 0.1 mm in turn. Three of these failed before the
+    slabs were fused into one tool and a slab stopped growing into B's coplanar faces: the deep
+    z-type (ridge and valley 6 mm on 8 mm) left either part in 2 solids, and the slope's slab lost
+    5.2 % more than gap x area."""
     slab, b = designed_3d(case)
     other, inset_part = (slab, b) if side == "b" else (b, slab)
     gap = 0.1
