@@ -4,6 +4,14 @@ from __future__ import annotations
 
 from OCP.TopTools import TopTools_ListOfShape
 
+
+def is_occ_error(exc: BaseException) -> bool:
+    """An exception OCC raised (``StdFail_NotDone``, ``Standard_Failure``…). OCP makes each OCC
+    exception class its own Python class (``StdFail_NotDone`` does not derive from
+    ``Standard_Failure`` there), so they are told by their module."""
+    return type(exc).__module__.startswith("OCP")
+
+
 #: OCC's own thread pool for Booleans. Off in a forked worker: the pool's threads do not survive
 #: a fork, and a child that submits work to the copied pool waits for them forever
 PARALLEL = True

@@ -33,6 +33,7 @@ from ..motion.analysis import assemblability, interlocking_held, is_interlocking
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density
+from ..occ import is_occ_error
 from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
 from .kinematic import (
@@ -689,8 +690,8 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
         res = split_union(shape_a, shape_b, tool, union=union)
         chk = check_split(res, shape_a, shape_b)
         problems = list(chk.problems)
-    except (RuntimeError, ValueError) as exc:
-        problems = [f"split failed: {exc}"]
+    except Exception as exc:
+        problems = [f"split failed: {_error_text(exc)}"]
     if not problems:
         return res.part_a, res.part_b, []
     return shape_a, shape_b, problems
@@ -710,8 +711,18 @@ def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str]
                             f"{'; '.join(problems)})")
             return res.part_a, res.part_b, []
         return shape_a, shape_b, problems + [f"local: {p}" for p in chk.problems]
-    except (RuntimeError, ValueError) as exc:
-        return shape_a, shape_b, problems + [f"local: {exc}"]
+    except Exception as exc:
+        return shape_a, shape_b, problems + [f"local: {_error_text(exc)}"]
+
+
+def _error_text(exc: Exception) -> str:
+    """The reason a joint's solids could not be built: our own errors and OCC's; anything else is a
+    bug and is raised."""
+    if isinstance(exc, (RuntimeError, ValueError)):
+        return str(exc)
+    if is_occ_error(exc):
+        return f"OCC {type(exc).__name__}: {exc}".rstrip(": ")
+    raise exc
 
 
 def _grown_polygon(site: JointSite, union) -> np.ndarray:

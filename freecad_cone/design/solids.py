@@ -52,7 +52,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 from scipy.interpolate import make_lsq_spline
 
-from ..occ import boolean
+from ..occ import boolean, is_occ_error
 from .profiles import BicubicPatch, PlanarProfile
 
 # --- small OCC helpers ------------------------------------------------------------------------------
@@ -451,7 +451,12 @@ def fuse(a, b) -> TopoDS_Shape:
         if not op.IsDone() or abs(volume(op.Shape()) - want) > 1e-6 * want:
             continue
         uni = ShapeUpgrade_UnifySameDomain(op.Shape(), True, True, True)
-        uni.Build()
+        try:
+            uni.Build()
+        except Exception as exc:  # StdFail_NotDone on a 2D bonded tower's local joint: keep the faces
+            if not is_occ_error(exc):
+                raise
+            return op.Shape()
         # merging B-spline faces moves the volume a little (1.3e-6 relative on the 30° tower; the
         # realiser's sections and distances want the merged faces), an error of the merge more
         return uni.Shape() if abs(volume(uni.Shape()) - want) <= 1e-5 * want else op.Shape()
