@@ -152,15 +152,19 @@ def _knots_mults(t) -> tuple[np.ndarray, np.ndarray]:
 # --- joint tools -------------------------------------------------------------------------------------
 
 
-def extended_profile_spline(profile: PlanarProfile, ext: float):
-    """y(x) on [−ext, a + ext] as a cubic B-spline: the profile, continued by its end tangents (exact)."""
+def extended_profile_spline(profile: PlanarProfile, ext: float, end_slopes=None):
+    """y(x) on [−ext, a + ext] as a cubic B-spline: the profile, continued by straight lines (exact);
+    by its end tangents, or at ``end_slopes`` (y' beyond x = 0 and x = a) with a kink there."""
     a, sp = profile.a, profile.spline
+    tangents = float(profile.slope(0.0)), float(profile.slope(a))
+    s0, s1 = tangents if end_slopes is None else map(float, end_slopes)
     inner = np.unique(sp.t)  # 0, interior breakpoints, a
-    if profile.ends == "clamped":  # y' continuous, y'' jumps at the ends: double knots there (C¹)
-        inner = np.concatenate([[inner[0]], inner, [inner[-1]]])
+    # y'' jumps at a clamped end: a double knot (C¹); y' jumps where the line is not the tangent: triple (C⁰)
+    extra = [2 if not math.isclose(s, tan, rel_tol=0.0, abs_tol=1e-12) else int(profile.ends == "clamped")
+             for s, tan in zip((s0, s1), tangents)]
+    inner = np.concatenate([[inner[0]] * extra[0], inner, [inner[-1]] * extra[1]])
     t = np.concatenate([[-ext] * 4, inner, [a + ext] * 4])
     y0, y1 = float(profile.height(0.0)), float(profile.height(a))
-    s0, s1 = float(profile.slope(0.0)), float(profile.slope(a))
 
     def y(x):
         x = np.asarray(x, float)
@@ -176,9 +180,10 @@ def extended_profile_spline(profile: PlanarProfile, ext: float):
     return ext_sp
 
 
-def planar_joint_face(profile: PlanarProfile, z_range, ext: float):
-    """The swept profile as one exact B-spline face over x ∈ [−ext, a + ext], z ∈ z_range (frame coords)."""
-    sp = extended_profile_spline(profile, ext)
+def planar_joint_face(profile: PlanarProfile, z_range, ext: float, end_slopes=None):
+    """The swept profile as one exact B-spline face over x ∈ [−ext, a + ext], z ∈ z_range (frame
+    coords); ``end_slopes``: see :func:`extended_profile_spline`."""
+    sp = extended_profile_spline(profile, ext, end_slopes)
     t, c = sp.t, sp.c
     greville = np.array([(t[i + 1] + t[i + 2] + t[i + 3]) / 3.0 for i in range(len(c))])
     z0, z1 = map(float, z_range)
@@ -200,8 +205,50 @@ def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05)
     diag = float(np.linalg.norm(np.ptp(bbox_corners(union), axis=0)))
     pad = pad_fraction * diag
     z_range = frame_range(union, profile.frame.origin, profile.frame.ez, pad)
-    face, surf = planar_joint_face(profile, z_range, pad)
+    slopes = extension_slopes(profile, union, pad, 0.5 * sum(z_range))
+    face, surf = planar_joint_face(profile, z_range, pad, slopes)
     return face, surf
+
+
+def extension_slopes(profile: PlanarProfile, union, ext: float, z: float, samples: int = 24):
+    """y' of the tool's straight lines beyond the contact's two ends: each end's tangent, unless
+    that line runs into the union, then a line turned away from the chord (15°, 30° or 45°, either
+    side) that does not; None when no tangent runs in.
+
+    Where one part goes on beyond the contact's end (a block half over the one below, as in a
+    running bond) the tangent can run into it: a clamped end's tangent is the chord, and the
+    part's face there is often an earlier joint's, whose spline overshoots the chord a little.
+    The split then cuts a sliver off that part. On a 14-block bonded tower half of the first
+    splits failed so, each then realised again and built locally (~2.6 s a joint). A tangent
+    along a planar face is kept: OCC splits along coincident planes exactly, and the kinked line
+    cost the leaning tower's splits their 1e-6 volume check."""
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.TopAbs import TopAbs_IN
+
+    cls = BRepClass3d_SolidClassifier(union)
+    tol = 1e-7 * max(1.0, profile.a)
+    fr, chord = profile.frame, math.atan(profile.chord_slope)
+
+    def stays_out(x_end, s, sign) -> bool:
+        xs = x_end + sign * ext * np.linspace(1.0 / samples, 1.0, samples)
+        ys = float(profile.height(x_end)) + s * (xs - x_end)
+        for p in fr.to_world(xs, ys, np.full_like(xs, z)):
+            cls.Perform(gp_Pnt(*map(float, p)), tol)
+            if cls.State() == TopAbs_IN:
+                return False
+        return True
+
+    out, changed = [], False
+    for x_end, sign in ((0.0, -1.0), (profile.a, 1.0)):
+        s = float(profile.slope(x_end))
+        if not stays_out(x_end, s, sign):
+            turned = [math.tan(chord + d) for k in (15, 30, 45) for d in (math.radians(k), -math.radians(k))
+                      if abs(chord + d) < math.radians(80)]
+            ok = [t for t in turned if stays_out(x_end, t, sign)]
+            if ok:
+                s, changed = ok[0], True
+        out.append(s)
+    return tuple(out) if changed else None
 
 
 def _prism(points_world, along) -> TopoDS_Shape:

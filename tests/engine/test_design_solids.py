@@ -39,6 +39,32 @@ def test_planar_joint_split_is_valid_and_conserves_volume(kind, params):
     assert chk.joint_gap < 1e-9
 
 
+def test_tool_is_turned_where_its_tangent_runs_into_the_part_that_goes_on():
+    """A goes on 4 mm beyond the contact's right end, where the profile's end tangent dips into it:
+    the straight continuation would end inside A (OCC: "a shell is not closed"), so that end's
+    line is turned 15 degrees away from the chord (a kink, triple knot) and the split is exact."""
+    A, B = S.box((0, 0, -4), (14, T, 4)), S.box((0, 0, 0), (10, T, 5))
+    union = S.fuse(A, B)
+    ext = 0.05 * float(np.linalg.norm(np.ptp(S.bbox_corners(union), axis=0)))
+    for h, turned in ((1.5, False), (-1.5, True)):
+        p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, h, 2.0))
+        z_range = S.frame_range(union, p.frame.origin, p.frame.ez, ext)
+        slopes = S.extension_slopes(p, union, ext, 0.5 * sum(z_range))
+        if not turned:
+            assert slopes is None
+            continue
+        assert slopes[0] == p.slope(0.0) and slopes[1] == pytest.approx(math.tan(math.radians(15)), abs=1e-12)
+        sp = S.extended_profile_spline(p, ext, slopes)
+        assert float(sp(p.a + ext)) == pytest.approx(float(p.height(p.a)) + slopes[1] * ext, abs=1e-12)
+        for tool, ok in ((S.planar_joint_tool(p, union)[0], True), (S.planar_joint_face(p, z_range, ext)[0], False)):
+            res = S.split_union(A, B, tool, union=union)
+            chk = S.check_split(res, A, B)
+            assert chk.ok is ok, chk.problems
+        chk = S.check_split(S.split_union(A, B, S.planar_joint_tool(p, union)[0], union=union), A, B)
+        assert chk.volume_a == pytest.approx(168.0 + T * p.area_between_chord(), rel=1e-7)
+        assert chk.volume_rel_error < 1e-8 and chk.joint_gap < 1e-9
+
+
 def test_joint_face_is_the_exact_profile():
     p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, 1.5, 2.0))
     face, surf = S.planar_joint_face(p, (-1.0, 4.0), 0.5)
