@@ -2,6 +2,8 @@
 
 * :func:`leaning_tower` — a grounded base and ``n`` unit blocks, each course shifted by
   h·tan(tilt) (MOCCA Fig. 19's leaning tower, one block per course);
+* :func:`bonded_tower` — a leaning tower of MOCCA Fig. 19's size: two bricks per course in
+  running bond (14 bricks, 27 contacts on a grounded base);
 * :func:`stack` — MOCCA Fig. 17-like: blocks stacked in a staircase that overhangs its base;
 * :func:`scarecrow` — MOCCA Fig. 15-like: a post on a grounded base with two arms hung on its
   sides by vertical contacts only (not in equilibrium with planar contacts);
@@ -21,6 +23,19 @@ def leaning_tower(n: int = 5, tilt_deg: float = 10.0, size: float = 20.0) -> dic
     polys = {"base": rectangle(-size, -size, 3 * size, size)}
     for k in range(n):
         polys[f"b{k + 1}"] = rectangle(k * dx, k * size, size, size)
+    return polys
+
+
+def bonded_tower(courses: int = 7, tilt_deg: float = 10.0, width: float = 20.0,
+                 height: float = 10.0) -> dict[str, list]:
+    """``courses`` courses of two bricks (``b{k}a``, ``b{k}b``) on a grounded base, every other
+    course shifted by half a brick (running bond) and each by h·tan(tilt) more than the one below."""
+    dx = height * math.tan(math.radians(tilt_deg))
+    polys = {"base": rectangle(-width, -height, 4 * width, height)}
+    for k in range(courses):
+        x0 = k * dx + (0.5 * width if k % 2 else 0.0)
+        polys[f"b{k}a"] = rectangle(x0, k * height, width, height)
+        polys[f"b{k}b"] = rectangle(x0 + width, k * height, width, height)
     return polys
 
 
