@@ -46,6 +46,7 @@ MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
+FEASIBLE_PENALTY = 1e4  # × PENALTY, for the last polish of an infeasible optimum (:func:`_polish_feasible`)
 #: default smallest radius of curvature of a 2D joint (mm; 0: none), capped at MAX_RADIUS_FRACTION
 #: of the contact. With r > 0 an end mill of radius r fits every bend, and insetting the joint by a
 #: fit clearance below r stays valid (narrow deep joints otherwise self-intersect when offset)
@@ -248,7 +249,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     evals = [0]
     steps = np.arange(float(n_samples))
 
-    def evaluate(kind, z):
+    def evaluate(kind, z, penalty=PENALTY):
         evals[0] += 1
         tilt = z[0] if fixed_tilt is None else fixed_tilt
         if abs(tilt) > math.radians(max_tilt_deg) + 1e-12:
@@ -279,7 +280,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
             viol += float(np.sum(np.maximum(sin_a - nrm @ ee, 0.0) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
         dist = objective(rows)
-        score = dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
+        score = dist + penalty * viol + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
         return score, (prof, pts, nrm, rows, dist, viol)
 
     tilt_max = math.radians(max_tilt_deg)
@@ -295,6 +296,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
             break
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
+    if found[3][5] > FEASIBLE_VIOLATION:
+        found = _polish_feasible(found, evaluate, tilt_max, span)
     v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
     if fixed_tilt is not None:
         z = np.concatenate([[fixed_tilt], z[1:]])
@@ -344,6 +347,27 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed
             v, info = evaluate(kind, z)
         results.append((v, kind, zz, info))
     return min(results, key=lambda r: _rank(r[0], r[3]))
+
+
+def _polish_feasible(found, evaluate, tilt_max, span):
+    """Nelder–Mead once more from an infeasible optimum with the penalty ``FEASIBLE_PENALTY``
+    times heavier; the result replaces it when it ranks better (feasible, or less violated).
+
+    With a squared penalty the optimum of an active constraint always violates it a little,
+    by about 1/PENALTY: on a 14-block bonded tower the joints of a brick removed at 44° met V̄
+    exactly but missed α by 0.1° (flanks steeper than 85° from the removal direction), and the
+    brick was not assemblable. Only infeasible results are polished, so the others do not change."""
+    v0, kind, z0, info0 = found
+    scale = np.array([tilt_max] + [span] * (len(z0) - 1))
+    heavy = PENALTY * FEASIBLE_PENALTY
+    res = minimize(lambda y: evaluate(kind, y * scale, heavy)[0], z0 / scale, method="Nelder-Mead",
+                   options={"xatol": 1e-6, "fatol": 1e-12, "maxiter": NM_MAXITER})
+    v, info = evaluate(kind, res.x * scale)
+    if info is None:
+        return found
+    viol0, viol = info0[5], info[5]
+    better = viol <= FEASIBLE_VIOLATION or viol < viol0 * (1 - 1e-9)
+    return (v, kind, res.x * scale, info) if better else found
 
 
 def _rank(value, info):
