@@ -47,6 +47,9 @@ MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
 PENALTY = 1e3
 FEASIBLE_PENALTY = 1e4  # × PENALTY, for the last polish of an infeasible optimum (:func:`_polish_feasible`)
+#: violations below this (1e-4 of the span or of sin α) are not polished: on the 30° leaning tower
+#: polishing one at 1.3e-10 gave a steeper joint whose split failed the volume check, for nothing
+POLISH_VIOLATION = 1e-8
 #: default smallest radius of curvature of a 2D joint (mm; 0: none), capped at MAX_RADIUS_FRACTION
 #: of the contact. With r > 0 an end mill of radius r fits every bend, and insetting the joint by a
 #: fit clearance below r stays valid (narrow deep joints otherwise self-intersect when offset)
@@ -296,7 +299,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
             break
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
-    if found[3][5] > FEASIBLE_VIOLATION:
+    if found[3][5] > POLISH_VIOLATION:
         found = _polish_feasible(found, evaluate, tilt_max, span)
     v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
     if fixed_tilt is not None:
