@@ -210,7 +210,7 @@ def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05)
     return face, surf
 
 
-def extension_slopes(profile: PlanarProfile, union, ext: float, z: float, samples: int = 24):
+def extension_slopes(profile: PlanarProfile, union, ext: float, z: float, samples: int = 8):
     """y' of the tool's straight lines beyond the contact's two ends: each end's tangent, unless
     that line runs into the union, then a line turned away from the chord (15°, 30° or 45°, either
     side) that does not; None when no tangent runs in.
@@ -230,7 +230,9 @@ def extension_slopes(profile: PlanarProfile, union, ext: float, z: float, sample
     fr, chord = profile.frame, math.atan(profile.chord_slope)
 
     def stays_out(x_end, s, sign) -> bool:
-        xs = x_end + sign * ext * np.linspace(1.0 / samples, 1.0, samples)
+        # halving steps towards the end, where an overshooting face leaves the line (OCC's
+        # classifier takes ~2.6 ms a point on these B-spline parts)
+        xs = x_end + sign * ext * 0.5 ** np.arange(samples)
         ys = float(profile.height(x_end)) + s * (xs - x_end)
         for p in fr.to_world(xs, ys, np.full_like(xs, z)):
             cls.Perform(gp_Pnt(*map(float, p)), tol)
