@@ -205,6 +205,30 @@ def test_ten_part_stack_is_designed_into_equilibrium():
     assert all(is_valid(s) for s in after.values())
 
 
+def test_bonded_tower_with_side_contacts_is_designed_into_equilibrium():
+    """Three courses of two bricks in running bond leaning 30 degrees (11 contacts, four of them
+    between bricks of one course): not in equilibrium with planar contacts; after the design in
+    equilibrium and every brick removable within alpha. Without the realiser's last polish of
+    infeasible joints (``realize._polish_feasible``) it was not: after 4 iterations a brick's cone
+    was 2.7 degrees."""
+    polys = DS.bonded_tower(3, 30.0)
+    shapes = prisms_from_polygons(polys, 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=ALPHA)
+    assert not r.equilibrium_before and r.energy_before > 1e-4
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert len(r.joints) == 11
+    assert all(d["half_angle_deg"] >= ALPHA for d in r.disassembly_after.values())
+    built = [j for j in r.joints if not j.split_problems]
+    assert len(built) >= 10, [j.split_problems for j in r.joints]
+    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
+    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
+    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
+    assert all(is_valid(s) for s in after.values())
+    parts = list(after.values())
+    worst = max(common_volume(a, b) for i, a in enumerate(parts) for b in parts[i + 1:])
+    assert worst < 1e-9 * before / len(parts)
+
+
 def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
     """3D: a box overhanging its support diagonally (centroid outside the support) topples; a deep
     patch joint (a peg whose walls resist the toppling) holds it and it still comes out upwards."""
