@@ -376,7 +376,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
 
     lower: dict[int, SiteCone] = {}
     kin_struct = structure
-    history, best = [], None
+    history, best, last = [], None, None
     notes: list[str] = []
     spacing = 0.01 * structure.length_scale
     for it in range(1, max_iterations + 1):
@@ -395,7 +395,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             cases = load_cases(system, g, lateral_deg, stages)
             robust = (load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages)
                       if robust_tilt_deg else None)
-        kin = kd.solve(cases, robust, initial=best.kinematic if best else None)
+        kin = kd.solve(cases, robust, initial=last.kinematic if last else None)
         history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0
         if not kin.equilibrium:
@@ -460,7 +460,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
                               force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,
                               alpha_deg, kept, it, times, notes, goals0, goals1)
-        best = result
+        last = result
+        if best is None or _design_rank(result) < _design_rank(best):
+            best = result
         if force1.equilibrium and (alpha_deg is None or assm1) and all(
                 v for k, v in goals1.items() if k != "unsupported_stages"):
             break
@@ -470,12 +472,25 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             if j.realisation.distance > 1e-6 or not j.realisation.feasible:
                 lower[j.site.index] = realised_cone_box(j.realisation.rows, j.realisation.normals, j.required, system)
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")
+    if best is not last:  # notes and history are the one list every iteration's result holds
+        notes.append(f"kept iteration {best.iterations}'s design, the best of {last.iterations} "
+                     f"(relative energy {best.energy_after:.3g}; the last had {last.energy_after:.3g})")
+        best.iterations = last.iterations
     if mortise_tenon:
         t0 = time.perf_counter()
         best = _mortise_tenon_variant(best, original, seq, structure, dens, axis, g, lateral_deg, support_free, key)
         times["solids"] += time.perf_counter() - t0
     best.time_s = {**times, "total": time.perf_counter() - t_start}
     return best
+
+
+def _design_rank(r: DesignResult):
+    """Which iteration's design to keep: goals met first, then equilibrium, assemblability and
+    the lowest equilibrium energy on the solids (a later iteration is not always better: V̄
+    relaxed to the cones realised can leave the kinematic design no equilibrium)."""
+    goals = all(v for k, v in r.goals_after.items() if k != "unsupported_stages")
+    assm = r.alpha_deg is None or r.assemblable_after
+    return (not (r.equilibrium_after and assm and goals), not r.equilibrium_after, not assm, r.energy_after)
 
 
 def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, axis, g, lateral_deg, support_free,

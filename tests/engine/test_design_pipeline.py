@@ -93,6 +93,25 @@ def test_required_cones_respect_assemblability():
         assert all(ap >= 30.0 - 1e-6 for ap in c.aperture_deg())
 
 
+def test_the_best_iteration_is_kept_not_the_last():
+    """A later iteration is not always better (V̄ relaxed to the realised cones can leave the
+    kinematic design no equilibrium: the scarecrow at alpha 25 ended at relative energy 0.033
+    after 4 iterations, its third had 0.019): the design met goals first, then equilibrium,
+    assemblability, and the lowest energy on the solids."""
+    from types import SimpleNamespace
+
+    from freecad_cone.design.pipeline import _design_rank
+
+    def res(eq, assm, energy, goals=None, alpha=5.0):
+        return SimpleNamespace(equilibrium_after=eq, assemblable_after=assm, energy_after=energy,
+                               goals_after=goals or {}, alpha_deg=alpha)
+
+    designs = [res(False, True, 0.033), res(False, True, 0.019), res(False, False, 1e-3), res(True, False, 0.0)]
+    assert min(designs, key=_design_rank) is designs[3]
+    assert min(designs[:3], key=_design_rank) is designs[1]
+    assert _design_rank(res(True, False, 0.0, alpha=None)) < _design_rank(res(True, True, 0.0, {"lateral": False}))
+
+
 def test_unknown_joint_type_is_refused():
     from freecad_cone.errors import ModelError
 
