@@ -300,7 +300,9 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     if found[3][5] > POLISH_VIOLATION:
-        found = _polish_feasible(found, evaluate, tilt_max, span)
+        kind = found[1]
+        found = _polish_feasible(found, lambda z, penalty: evaluate(kind, z, penalty),
+                                 np.array([tilt_max] + [span] * (len(found[2]) - 1)))
     v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
     if fixed_tilt is not None:
         z = np.concatenate([[fixed_tilt], z[1:]])
@@ -352,25 +354,25 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed
     return min(results, key=lambda r: _rank(r[0], r[3]))
 
 
-def _polish_feasible(found, evaluate, tilt_max, span):
-    """Nelder–Mead once more from an infeasible optimum with the penalty ``FEASIBLE_PENALTY``
-    times heavier; the result replaces it when it ranks better (feasible, or less violated).
+def _polish_feasible(found, evaluate_z, scale):
+    """Nelder–Mead once more from an infeasible optimum ``found`` = (value, kind, z, info) with the
+    penalty ``FEASIBLE_PENALTY`` times heavier (``evaluate_z(z, penalty)`` → (value, info); the
+    search in z / ``scale``); the result replaces it when it ranks better (feasible, or less violated).
 
     With a squared penalty the optimum of an active constraint always violates it a little,
     by about 1/PENALTY: on a 14-block bonded tower the joints of a brick removed at 44° met V̄
     exactly but missed α by 0.1° (flanks steeper than 85° from the removal direction), and the
     brick was not assemblable. Only infeasible results are polished, so the others do not change."""
-    v0, kind, z0, info0 = found
-    scale = np.array([tilt_max] + [span] * (len(z0) - 1))
+    v0, key, z0, info0 = found
     heavy = PENALTY * FEASIBLE_PENALTY
-    res = minimize(lambda y: evaluate(kind, y * scale, heavy)[0], z0 / scale, method="Nelder-Mead",
+    res = minimize(lambda y: evaluate_z(y * scale, heavy)[0], z0 / scale, method="Nelder-Mead",
                    options={"xatol": 1e-6, "fatol": 1e-12, "maxiter": NM_MAXITER})
-    v, info = evaluate(kind, res.x * scale)
+    v, info = evaluate_z(res.x * scale, PENALTY)
     if info is None:
         return found
     viol0, viol = info0[5], info[5]
     better = viol <= FEASIBLE_VIOLATION or viol < viol0 * (1 - 1e-9)
-    return (v, kind, res.x * scale, info) if better else found
+    return (v, key, res.x * scale, info) if better else found
 
 
 def _rank(value, info):
@@ -460,6 +462,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
             break
     if found is None:
         raise ValueError("contact too thin for a patch joint")
+    # no feasibility polish here (:func:`_polish_feasible`): on the sphere it cost the design its
+    # assemblability and took 153 s instead of 66 (more iterations)
     v, (kind, axis), z, (patch, pts, nrm, rows, dist, viol) = found
     if fixed is not None:
         z = np.concatenate([z[:-2], fixed])
