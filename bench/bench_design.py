@@ -1,12 +1,14 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
-    python bench/bench_design.py [--quick] [--sphere] [--bonded]   (engine venv; ~40 s, --quick
-        ~5 s; --sphere adds Fig. 16c, ~70 s; --bonded the 14-brick towers, ~7 min)
+    python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~40 s,
+        --quick ~5 s; --sphere adds Fig. 16c, ~70 s; --paper-size the 14-brick towers and the
+        Tree-like puzzle, ~10 min)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
-not the paper's 14-part, 28-joint tower; ``--bonded`` adds towers of that size (14 bricks in
-running bond + base, 27 joints) at 10° and 30°. Our Stack is 9 blocks + base (the paper's has 10
+not the paper's 14-part, 28-joint tower; ``--paper-size`` adds towers of that size (14 bricks in
+running bond + base, 27 joints) at 10° and 30°, and a Tree-like puzzle (``samples.tree``, our
+own geometry: 7 parts, 10 contacts, α 10° as in MOCCA's Tree). Our Stack is 9 blocks + base (the paper's has 10
 parts).
 """
 
@@ -24,16 +26,17 @@ from freecad_cone.design.pipeline import design_assembly  # noqa: E402
 from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_polygons  # noqa: E402
 
 PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04,
-             "sphere, key +z": 2.98, "bonded tower 10": 0.23, "bonded tower 30": 0.38}
+             "sphere, key +z": 2.98, "bonded tower 10": 0.23, "bonded tower 30": 0.38, "tree-like": 0.37}
 
 
-def cases(quick: bool, sphere: bool = False, bonded: bool = False):
+def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
     yield "leaning pair", leaning_stack_polygons(2, 0.6, 10.0), "c0", 5.0
     if sphere:
         yield "sphere, key +z", "sphere", None, 3.0
-    if bonded:
+    if paper_size:
         for t in (10, 30):
             yield f"bonded tower {t}", DS.bonded_tower(7, t), "base", 5.0
+        yield "tree-like", DS.tree(), "base", 10.0
     if quick:
         return
     for t in (10, 20, 30):
@@ -60,12 +63,13 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--sphere", action="store_true", help="also the 6-part sphere, single-key interlocking")
-    ap.add_argument("--bonded", action="store_true", help="also the 14-brick running-bond towers (MOCCA's size)")
+    ap.add_argument("--paper-size", action="store_true",
+                    help="also the 14-brick running-bond towers (MOCCA's size) and the Tree-like puzzle")
     args = ap.parse_args()
     print(f"{'case':24s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
           f"{'mean cone':>9s} {'kin s':>6s} {'real s':>6s} {'solid s':>7s} {'verif s':>7s} {'total s':>7s} "
           f"{'paper s':>7s} {'target s':>8s}")
-    for name, polys, ground, alpha in cases(args.quick, args.sphere, args.bonded):
+    for name, polys, ground, alpha in cases(args.quick, args.sphere, args.paper_size):
         if polys == "sphere":  # the goal is interlocking: "eq after" is then is_interlocking's verdict
             r = design_assembly(shapes=shapes_of(polys), alpha_deg=alpha, key="+z", max_iterations=2)
             r.equilibrium_before, r.equilibrium_after = r.goals_before["interlocking"], r.goals_after["interlocking"]

@@ -4,6 +4,9 @@
   h·tan(tilt) (MOCCA Fig. 19's leaning tower, one block per course);
 * :func:`bonded_tower` — a leaning tower of MOCCA Fig. 19's size: two bricks per course in
   running bond (14 bricks, 27 contacts on a grounded base);
+* :func:`tree` — a MOCCA Fig. 18-like puzzle of our own geometry (we do not have the paper's): a
+  two-block trunk on a grounded base, with on each side a branch hung on the trunk by a vertical
+  contact and a second branch that rests on it and leans on the trunk (7 parts, 10 contacts);
 * :func:`stack` — MOCCA Fig. 17-like: blocks stacked in a staircase that overhangs its base;
 * :func:`scarecrow` — MOCCA Fig. 15-like: a post on a grounded base with two arms hung on its
   sides by vertical contacts only (not in equilibrium with planar contacts);
@@ -37,6 +40,13 @@ def bonded_tower(courses: int = 7, tilt_deg: float = 10.0, width: float = 20.0,
         polys[f"b{k}a"] = rectangle(x0, k * height, width, height)
         polys[f"b{k}b"] = rectangle(x0 + width, k * height, width, height)
     return polys
+
+
+def tree() -> dict[str, list]:
+    return {"base": rectangle(-40.0, -10.0, 110.0, 10.0), "t1": rectangle(10.0, 0.0, 20.0, 40.0),
+            "t2": rectangle(10.0, 40.0, 20.0, 40.0), "la": rectangle(-20.0, 24.0, 30.0, 12.0),
+            "ra": rectangle(30.0, 24.0, 30.0, 12.0), "lb": rectangle(-10.0, 36.0, 20.0, 12.0),
+            "rb": rectangle(30.0, 36.0, 20.0, 12.0)}
 
 
 def stack(n: int = 9, overhang: float = 0.125, width: float = 30.0, height: float = 15.0) -> dict[str, list]:
