@@ -604,6 +604,8 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
     rz.site_index = site.index
     t0 = time.perf_counter()
     new_a, new_b, problems = _split(rz, shape_a, shape_b, union, planar, site)
+    if problems and all(p.startswith("volume not conserved") for p in problems):
+        new_a, new_b, problems = _split_unmerged(rz, shape_a, shape_b, union, planar, site, problems)
     solids_s = time.perf_counter() - t0
     if problems:
         retry = _realise_one(job[:7] + ({**job[7], "margin": RETRY_MARGIN * site.span},) + job[8:])
@@ -710,6 +712,20 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
     if not problems:
         return res.part_a, res.part_b, []
     return shape_a, shape_b, problems
+
+
+def _split_unmerged(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite, problems):
+    """The split once more, of the union without its faces merged, when the merge moved its volume:
+    ``solids.fuse`` accepts a merge within 1e-5 of the volume (the realiser's sections want the
+    merged faces), and the split's check allows 1e-6. On the Tree-like puzzle 4 of 10 first
+    splits failed only so (1.3e-6 to 1.6e-5), each then realised again and built locally."""
+    from .solids import fuse, volume
+
+    plain = fuse(shape_a, shape_b, merge=False)
+    if abs(volume(plain) - volume(union)) <= 1e-9 * volume(plain):
+        return shape_a, shape_b, problems
+    new_a, new_b, again = _split(rz, shape_a, shape_b, plain, planar, site)
+    return (new_a, new_b, []) if not again else (shape_a, shape_b, problems)
 
 
 def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str], planar: bool):

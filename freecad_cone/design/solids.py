@@ -483,8 +483,8 @@ class SplitResult:
     notes: list[str] = field(default_factory=list)
 
 
-def fuse(a, b) -> TopoDS_Shape:
-    """The union of two touching solids, faces of one surface merged.
+def fuse(a, b, merge: bool = True) -> TopoDS_Shape:
+    """The union of two touching solids, faces of one surface merged (``merge``).
 
     OCC's fuse sometimes returns an empty shape for solids that share sub-shapes with other
     solids split before (a sphere's pieces share its edges; seen on the 6-part sphere): then the
@@ -499,6 +499,8 @@ def fuse(a, b) -> TopoDS_Shape:
         op.Build()
         if not op.IsDone() or abs(volume(op.Shape()) - want) > 1e-6 * want:
             continue
+        if not merge:
+            return op.Shape()
         uni = ShapeUpgrade_UnifySameDomain(op.Shape(), True, True, True)
         try:
             uni.Build()
