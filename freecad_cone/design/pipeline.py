@@ -717,8 +717,8 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
 def _split_unmerged(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite, problems):
     """The split once more, of the union without its faces merged, when the merge moved its volume:
     ``solids.fuse`` accepts a merge within 1e-5 of the volume (the realiser's sections want the
-    merged faces), and the split's check allows 1e-6. On the Tree-like puzzle 4 of 10 first
-    splits failed only so (1.3e-6 to 1.6e-5), each then realised again and built locally."""
+    merged faces), and the split's check allows 1e-6. On the Tree-like puzzle one of the first
+    splits failed only so (1.3e-6) and was then realised again and built locally."""
     from .solids import fuse, volume
 
     plain = fuse(shape_a, shape_b, merge=False)
