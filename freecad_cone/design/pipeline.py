@@ -126,6 +126,11 @@ class DesignResult:
                  f"(relative energy {self.energy_before:.3g} -> {self.energy_after:.3g})",
                  f"assemblable (alpha {self.alpha_deg}): before {self.assemblable_before}, "
                  f"after {self.assemblable_after}"]
+        bound = "" if self.alpha_deg is None else f" < alpha {self.alpha_deg:g}"
+        stuck = [f"{n} (cone {d['half_angle_deg']:.2f} deg{bound})"
+                 for n, d in self.disassembly_after.items() if not d["assemblable"]]
+        if stuck:
+            lines.append("  not assemblable after: " + ", ".join(stuck))
         for j in self.joints:
             unmet = "" if j.realisation.feasible else " (constraints not met)"
             lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, "

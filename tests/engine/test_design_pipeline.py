@@ -112,6 +112,22 @@ def test_the_best_iteration_is_kept_not_the_last():
     assert _design_rank(res(True, False, 0.0, alpha=None)) < _design_rank(res(True, True, 0.0, {"lateral": False}))
 
 
+def test_summary_names_the_parts_that_cannot_be_put_in():
+    from types import SimpleNamespace
+
+    from freecad_cone.design.pipeline import DesignResult
+
+    r = SimpleNamespace(joints=[], planar=True, iterations=2, equilibrium_before=False, equilibrium_after=True,
+                        energy_before=0.2, energy_after=0.0, alpha_deg=5.0, assemblable_before=True,
+                        assemblable_after=False, goals_before={}, goals_after={}, kept=[], notes=[],
+                        time_s={"total": 1.0},
+                        disassembly_after={"b1": {"half_angle_deg": 12.0, "assemblable": True},
+                                           "b2": {"half_angle_deg": 4.8274, "assemblable": False}})
+    text = DesignResult.summary(r)
+    assert "  not assemblable after: b2 (cone 4.83 deg < alpha 5)" in text.splitlines()
+    assert "b1 (" not in text
+
+
 def test_unknown_joint_type_is_refused():
     from freecad_cone.errors import ModelError
 
