@@ -22,10 +22,15 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 
-def _edge_points(edge, spacing: float) -> np.ndarray:
+def _edge_points(edge, spacing: float, curve_refine: int = 1) -> np.ndarray:
+    """Points every ``spacing`` along the edge, every ``spacing / curve_refine`` unless it is a line."""
+    from OCP.GeomAbs import GeomAbs_Line
+
     c = BRepAdaptor_Curve(edge)
     t0, t1 = c.FirstParameter(), c.LastParameter()
     length = GCPnts_AbscissaPoint.Length_s(c)
+    if c.GetType() != GeomAbs_Line:
+        spacing /= curve_refine
     n = max(2, int(math.ceil(length / spacing)) + 1)
     out = []
     for t in np.linspace(t0, t1, n):  # uniform in the parameter: fine for lines and B-spline profiles
@@ -34,9 +39,11 @@ def _edge_points(edge, spacing: float) -> np.ndarray:
     return np.array(out)
 
 
-def section_loops(shape, origin, normal, spacing: float) -> list[np.ndarray]:
+def section_loops(shape, origin, normal, spacing: float, curve_refine: int = 4) -> list[np.ndarray]:
     """The section's boundary as closed loops of points in order (edges joined into wires with
-    ShapeAnalysis_FreeBounds; each wire walked with BRepTools_WireExplorer, which orients edges)."""
+    ShapeAnalysis_FreeBounds; each wire walked with BRepTools_WireExplorer, which orients edges).
+    Curved edges (earlier joints) are sampled ``curve_refine`` times denser: a polyline's chord
+    error there is ~ step² / (8 r), (1/16 of it at 4×), where on lines it is none."""
     from OCP.BRepTools import BRepTools_WireExplorer
     from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
     from OCP.TopAbs import TopAbs_REVERSED
@@ -56,7 +63,7 @@ def section_loops(shape, origin, normal, spacing: float) -> list[np.ndarray]:
         pts = []
         we = BRepTools_WireExplorer(TopoDS.Wire_s(wires.Value(i)))
         while we.More():
-            e = _edge_points(we.Current(), spacing)
+            e = _edge_points(we.Current(), spacing, curve_refine)
             pts.append(e[::-1] if we.Current().Orientation() == TopAbs_REVERSED else e)
             we.Next()
         if pts:

@@ -48,6 +48,7 @@ from .kinematic import (
 from .profiles import N_TYPE, Z_TYPE
 from .realize import (
     BoundaryDistance,
+    LoopDistance,
     PatchSite,
     PlanarSite,
     Realisation,
@@ -240,7 +241,7 @@ def _planar_site(site: JointSite, union, axis, spacing, shape_a, shape_b) -> Pla
     region = PlanarRegion(loops, site.tangents[0], site.normal)
     da, db = _depths(site, shape_a, shape_b)
     return PlanarSite(site.corners[0], site.corners[1], site.normal, site.tangents[0], np.asarray(axis, float),
-                      BoundaryDistance(np.vstack(loops), region), da, db)
+                      LoopDistance(loops, region), da, db)
 
 
 def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:

@@ -63,6 +63,10 @@ GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 Z_WORTH_DISTANCE = 1e-4
 FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
 FACE_WEIGHT = 1e-2
+#: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
+#: ~1/PENALTY, and on the 14-brick 30° tower joints ended at flanks 4.998° from the removal
+#: direction (infeasible; a part then misses α). The feasibility verdict still uses α itself
+ALPHA_AIM_DEG = 0.05
 WRENCH_MARGIN = 0.03  # Σ dist below which V ⊆ V̄ counts as met
 #: weight of the tie-break towards blunt joints: a sharper joint always has a larger cone(N), so
 #: Eq. 18 alone cannot tell a joint that is just sharp enough from the sharpest one allowed
@@ -112,6 +116,44 @@ class BoundaryDistance:
         p = np.atleast_2d(p)
         d, _ = self.tree.query(p)
         d = np.maximum(d - self.err, 0.0)
+        if self.region is not None:
+            d = np.where(self.region.inside(p), d, -d)
+        return d
+
+
+class LoopDistance:
+    """Distance to closed polylines (the section's loops, in order) in the joint's plane: exact to
+    the segments, not to their vertices less a chord error as :class:`BoundaryDistance`; signed
+    (< 0 outside) when an inside test is given.
+
+    The vertex samples' chord error was half the sampling step, 0.01 of the assembly's size: on a
+    14-brick tower 0.6 mm, more than the 0.34 mm margin of its 4.2 mm contacts, so a short contact
+    between two corners of the union had no feasible joint (every first realisation of those
+    missed by the full margin). Each point is measured to the segments at its ``k`` nearest vertices
+    (a KD-tree): the edges are sampled every step, so the nearest segment has a vertex among them."""
+
+    def __init__(self, loops: list[np.ndarray], region=None, k: int = 8):
+        self.region = region
+        starts = [np.asarray(lp, float) for lp in loops if len(lp) > 1]
+        self.a = np.vstack(starts)
+        self.b = np.vstack([np.roll(lp, -1, axis=0) for lp in starts])
+        first = np.cumsum([0] + [len(lp) for lp in starts])
+        # the segment that ends at each vertex (the previous one in its loop)
+        self.prev = np.concatenate([np.roll(np.arange(f, f + len(lp)), 1) for f, lp in zip(first, starts)])
+        self.ab = self.b - self.a
+        self.ab2 = np.maximum(np.einsum("ij,ij->i", self.ab, self.ab), 1e-300)
+        self.tree = cKDTree(self.a)
+        self.k = min(k, len(self.a))
+
+    def __call__(self, p) -> np.ndarray:
+        p = np.atleast_2d(np.asarray(p, float))
+        _, idx = self.tree.query(p, k=self.k)
+        idx = np.asarray(idx).reshape(len(p), -1)
+        segs = np.hstack([idx, self.prev[idx]])
+        rel = p[:, None, :] - self.a[segs]
+        t = np.clip(np.einsum("ijk,ijk->ij", rel, self.ab[segs]) / self.ab2[segs], 0.0, 1.0)
+        off = rel - t[..., None] * self.ab[segs]
+        d = np.sqrt(np.min(np.einsum("ijk,ijk->ij", off, off), axis=1))
         if self.region is not None:
             d = np.where(self.region.inside(p), d, -d)
         return d
@@ -172,7 +214,7 @@ class PlanarSite:
     normal: np.ndarray
     tangent: np.ndarray
     prism_axis: np.ndarray
-    boundary: BoundaryDistance
+    boundary: LoopDistance
     depth_a: float  # extent of the union below the contact line (along −n̂)
     depth_b: float
 
@@ -248,6 +290,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
     radius = min(min_radius, MAX_RADIUS_FRACTION * span)
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
+    sin_aim = math.sin(math.radians(alpha_deg + ALPHA_AIM_DEG)) if alpha_deg is not None else 0.0
     e = None if direction is None else np.asarray(direction, float)
     evals = [0]
     steps = np.arange(float(n_samples))
@@ -279,11 +322,14 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
             d = ps.boundary(pts[inner])
             viol += float(np.sum(np.maximum(margin - d, 0.0) ** 2)) / span ** 2
         ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
+        aim = viol
         if alpha_deg is not None:
-            viol += float(np.sum(np.maximum(sin_a - nrm @ ee, 0.0) ** 2))
+            ne = nrm @ ee
+            viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
+            aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
         dist = objective(rows)
-        score = dist + penalty * viol + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
+        score = dist + penalty * aim + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
         return score, (prof, pts, nrm, rows, dist, viol)
 
     tilt_max = math.radians(max_tilt_deg)
@@ -415,6 +461,7 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     span = min(l1, l2)
     margin = MARGIN_FRACTION * span if margin is None else margin
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
+    sin_aim = math.sin(math.radians(alpha_deg + ALPHA_AIM_DEG)) if alpha_deg is not None else 0.0
     e = None if direction is None else np.asarray(direction, float)
     flat = np.asarray(ps.polygon, float)
     flat_rows = generalized_normals(flat, np.tile(ps.normal, (len(flat), 1)), system.ref, system.scale)
@@ -446,11 +493,14 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         d = ps.boundary(pts)
         viol += float(np.sum(np.clip(margin - d[inner], 0, None) ** 2)) / span ** 2
         ee = patch.u if e is None else e
+        aim = viol
         if alpha_deg is not None:
-            viol += float(np.sum(np.clip(sin_a - nrm @ ee, 0, None) ** 2))
+            ne = nrm @ ee
+            viol += float(np.sum(np.clip(sin_a - ne, 0, None) ** 2))
+            aim += float(np.sum(np.clip(sin_aim - ne, 0, None) ** 2))
         rows = np.vstack([generalized_normals(pts, nrm, system.ref, system.scale), flat_rows])
         dist = objective(rows)
-        return dist + PENALTY * viol + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)
+        return dist + PENALTY * aim + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
     found = None
     for kind in kinds:

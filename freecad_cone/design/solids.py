@@ -152,10 +152,12 @@ def _knots_mults(t) -> tuple[np.ndarray, np.ndarray]:
 # --- joint tools -------------------------------------------------------------------------------------
 
 
-def extended_profile_spline(profile: PlanarProfile, ext: float, end_slopes=None):
+def extended_profile_spline(profile: PlanarProfile, ext, end_slopes=None):
     """y(x) on [−ext, a + ext] as a cubic B-spline: the profile, continued by straight lines (exact);
-    by its end tangents, or at ``end_slopes`` (y' beyond x = 0 and x = a) with a kink there."""
+    by its end tangents, or at ``end_slopes`` (y' beyond x = 0 and x = a) with a kink there.
+    ``ext``: one length for both ends, or (before x = 0, beyond x = a)."""
     a, sp = profile.a, profile.spline
+    ext0, ext1 = (float(ext), float(ext)) if np.ndim(ext) == 0 else map(float, ext)
     tangents = float(profile.slope(0.0)), float(profile.slope(a))
     s0, s1 = tangents if end_slopes is None else map(float, end_slopes)
     inner = np.unique(sp.t)  # 0, interior breakpoints, a
@@ -163,7 +165,7 @@ def extended_profile_spline(profile: PlanarProfile, ext: float, end_slopes=None)
     extra = [2 if not math.isclose(s, tan, rel_tol=0.0, abs_tol=1e-12) else int(profile.ends == "clamped")
              for s, tan in zip((s0, s1), tangents)]
     inner = np.concatenate([[inner[0]] * extra[0], inner, [inner[-1]] * extra[1]])
-    t = np.concatenate([[-ext] * 4, inner, [a + ext] * 4])
+    t = np.concatenate([[-ext0] * 4, inner, [a + ext1] * 4])
     y0, y1 = float(profile.height(0.0)), float(profile.height(a))
 
     def y(x):
@@ -180,9 +182,9 @@ def extended_profile_spline(profile: PlanarProfile, ext: float, end_slopes=None)
     return ext_sp
 
 
-def planar_joint_face(profile: PlanarProfile, z_range, ext: float, end_slopes=None):
+def planar_joint_face(profile: PlanarProfile, z_range, ext, end_slopes=None):
     """The swept profile as one exact B-spline face over x ∈ [−ext, a + ext], z ∈ z_range (frame
-    coords); ``end_slopes``: see :func:`extended_profile_spline`."""
+    coords); ``ext`` and ``end_slopes``: see :func:`extended_profile_spline`."""
     sp = extended_profile_spline(profile, ext, end_slopes)
     t, c = sp.t, sp.c
     greville = np.array([(t[i + 1] + t[i + 2] + t[i + 3]) / 3.0 for i in range(len(c))])
@@ -205,15 +207,23 @@ def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05)
     diag = float(np.linalg.norm(np.ptp(bbox_corners(union), axis=0)))
     pad = pad_fraction * diag
     z_range = frame_range(union, profile.frame.origin, profile.frame.ez, pad)
-    slopes = extension_slopes(profile, union, pad, 0.5 * sum(z_range))
-    face, surf = planar_joint_face(profile, z_range, pad, slopes)
+    ends = extension_ends(profile, union, pad, 0.5 * sum(z_range))
+    face, surf = planar_joint_face(profile, z_range, [e for _, e in ends], [s for s, _ in ends])
     return face, surf
 
 
-def extension_slopes(profile: PlanarProfile, union, ext: float, z: float, samples: int = 8):
-    """y' of the tool's straight lines beyond the contact's two ends: each end's tangent, unless
-    that line runs into the union, then a line turned away from the chord (15°, 30° or 45°, either
-    side) that does not; None when no tangent runs in.
+def extension_slopes(profile: PlanarProfile, union, ext: float, z: float):
+    """The slopes of :func:`extension_ends`, or None when both are the end tangents."""
+    ends = extension_ends(profile, union, ext, z)
+    tangents = (float(profile.slope(0.0)), float(profile.slope(profile.a)))
+    return None if all(s == t for (s, _), t in zip(ends, tangents)) else tuple(s for s, _ in ends)
+
+
+def extension_ends(profile: PlanarProfile, union, ext: float, z: float) -> list[tuple[float, float]]:
+    """(y', length in x) of the tool's straight lines beyond the contact's two ends: each end's
+    tangent for ``ext``, unless that line runs into the union; then a line turned away from the
+    chord (15°, 30° or 45°, either side) that does not; and when every such line runs in, the
+    first that leaves the end outside the union, cut short at half the way to where it enters.
 
     Where one part goes on beyond the contact's end (a block half over the one below, as in a
     running bond) the tangent can run into it: a clamped end's tangent is the chord, and the
@@ -221,36 +231,56 @@ def extension_slopes(profile: PlanarProfile, union, ext: float, z: float, sample
     The split then cuts a sliver off that part. On a 14-block bonded tower half of the first
     splits failed so, each then realised again and built locally (~2.6 s a joint). A tangent
     along a planar face is kept: OCC splits along coincident planes exactly, and the kinked line
-    cost the leaning tower's splits their 1e-6 volume check."""
+    cost the leaning tower's splits their 1e-6 volume check.
+
+    A line runs in when a stretch of it between two of its crossings with the union's faces
+    (OCC's line–face intersector) lies inside; a line along a face (ON) stays out. Sampling the
+    line at halving steps (as before) missed the tenon an earlier z-type joint hangs across it at
+    a T-junction of the 30° bonded tower. There every line from the junction enters one of two
+    earlier joints' tenons within the pad (2.6 mm): the tool must end in the gap between them,
+    beyond which the split has nothing left to separate."""
     from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.gp import gp_Lin
+    from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
     from OCP.TopAbs import TopAbs_IN
 
-    cls = BRepClass3d_SolidClassifier(union)
     tol = 1e-7 * max(1.0, profile.a)
+    shortest = 1e-3 * profile.a  # a shorter extension ends too close to the union for the split
+    cls = BRepClass3d_SolidClassifier(union)
+    hits = IntCurvesFace_ShapeIntersector()
+    hits.Load(union, tol)
     fr, chord = profile.frame, math.atan(profile.chord_slope)
 
-    def stays_out(x_end, s, sign) -> bool:
-        # halving steps towards the end, where an overshooting face leaves the line (OCC's
-        # classifier takes ~2.6 ms a point on these B-spline parts)
-        xs = x_end + sign * ext * 0.5 ** np.arange(samples)
-        ys = float(profile.height(x_end)) + s * (xs - x_end)
-        for p in fr.to_world(xs, ys, np.full_like(xs, z)):
-            cls.Perform(gp_Pnt(*map(float, p)), tol)
+    def outside_for(x_end, s, sign) -> float:
+        """How far (in x) the line from the end stays outside the union, up to ``ext``."""
+        p0 = fr.to_world(x_end, float(profile.height(x_end)), z)
+        d = fr.to_world(x_end + sign, float(profile.height(x_end)) + s * sign, z) - p0
+        length = float(np.linalg.norm(d))
+        start, end = 1e-6 * max(1.0, profile.a), ext * length  # the end itself lies on the boundary
+        hits.Perform(gp_Lin(gp_Pnt(*map(float, p0)), gp_Dir(*map(float, d / length))), start, end)
+        ws = sorted(hits.WParameter(i) for i in range(1, hits.NbPnt() + 1)) if hits.IsDone() else []
+        cuts = [0.0] + [w for w in ws if start < w < end] + [end]
+        for w0, w1 in zip(cuts[:-1], cuts[1:]):  # between crossings the line is in or out throughout
+            cls.Perform(gp_Pnt(*map(float, p0 + (0.5 * (w0 + w1) / length) * d)), tol)
             if cls.State() == TopAbs_IN:
-                return False
-        return True
+                return w0 / length
+        return ext
 
-    out, changed = [], False
+    out = []
     for x_end, sign in ((0.0, -1.0), (profile.a, 1.0)):
-        s = float(profile.slope(x_end))
-        if not stays_out(x_end, s, sign):
-            turned = [math.tan(chord + d) for k in (15, 30, 45) for d in (math.radians(k), -math.radians(k))
-                      if abs(chord + d) < math.radians(80)]
-            ok = [t for t in turned if stays_out(x_end, t, sign)]
-            if ok:
-                s, changed = ok[0], True
-        out.append(s)
-    return tuple(out) if changed else None
+        tangent = float(profile.slope(x_end))
+        lines = [tangent] + [math.tan(chord + d) for k in (15, 30, 45) for d in (math.radians(k), -math.radians(k))
+                             if abs(chord + d) < math.radians(80)]
+        reach = []
+        for s in lines:
+            reach.append(outside_for(x_end, s, sign))
+            if reach[-1] >= ext:
+                out.append((s, ext))
+                break
+        else:
+            short = [(s, 0.5 * r) for s, r in zip(lines, reach) if 0.5 * r >= shortest]
+            out.append(short[0] if short else (tangent, ext))
+    return out
 
 
 def _prism(points_world, along) -> TopoDS_Shape:
