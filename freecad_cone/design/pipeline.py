@@ -702,15 +702,17 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site
 
 
 def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite):
-    from .solids import check_split, patch_joint_shell, planar_joint_tool, split_union
+    from .solids import check_split, patch_joint_shell, planar_joint_tool, split_prism_union, split_union
 
     try:
-        if planar:
+        res = split_prism_union(shape_a, shape_b, rz.geometry, union) if planar else None
+        if res is None and planar:
             tool, _ = planar_joint_tool(rz.geometry, union)
-        else:
+            res = split_union(shape_a, shape_b, tool, union=union)
+        elif res is None:
             big = _grown_polygon(site, union)
             tool, _ = patch_joint_shell(rz.geometry, big)
-        res = split_union(shape_a, shape_b, tool, union=union)
+            res = split_union(shape_a, shape_b, tool, union=union)
         chk = check_split(res, shape_a, shape_b)
         problems = list(chk.problems)
     except Exception as exc:

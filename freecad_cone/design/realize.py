@@ -45,6 +45,11 @@ from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, PlanarProfile, 
 MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
 MIN_WIDTH_FRACTION = 0.08
+#: 2D: on a flat end (between the contact's end and the first bump) the joint keeps this times its
+#: distance from the end away from the union's boundary, at most the margin. The spline dips
+#: below the chord there; unchecked, on the 30° bonded tower a joint's end dipped into an earlier
+#: side joint's tenon and the split cut that tenon off (77 mm³, a third piece)
+END_CLEARANCE = 0.5
 PENALTY = 1e3
 FEASIBLE_PENALTY = 1e4  # × PENALTY, for the last polish of an infeasible optimum (:func:`_polish_feasible`)
 #: violations below this (1e-4 of the span or of sin α) are not polished: on the 30° leaning tower
@@ -317,10 +322,12 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         if radius > 0:
             kappa = np.abs(prof.curvature_term(xs)) / (1.0 + prof.slope(xs) ** 2) ** 1.5
             viol += float(np.sum(np.clip(kappa * radius - 1.0, 0, None) ** 2)) / len(xs)
-        inner = (xs > ctrl[1]) & (xs < ctrl[-2])
-        if np.any(inner):
-            d = ps.boundary(pts[inner])
-            viol += float(np.sum(np.maximum(margin - d, 0.0) ** 2)) / span ** 2
+        # the margin away from the flat ends; on them at least END_CLEARANCE × the distance to
+        # the end (the end itself lies on the union's boundary)
+        need = np.minimum(margin, END_CLEARANCE * np.minimum(xs, prof.a - xs))
+        need[(xs > ctrl[1]) & (xs < ctrl[-2])] = margin
+        d = ps.boundary(pts)
+        viol += float(np.sum(np.maximum(need - d, 0.0) ** 2)) / span ** 2
         ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
         aim = viol
         if alpha_deg is not None:

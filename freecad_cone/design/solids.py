@@ -182,12 +182,37 @@ def extended_profile_spline(profile: PlanarProfile, ext, end_slopes=None):
     return ext_sp
 
 
+def _profile_poles(profile: PlanarProfile, ext, end_slopes):
+    """(knots t, x-poles at the Greville abscissae, y-poles) of the extended profile."""
+    sp = extended_profile_spline(profile, ext, end_slopes)
+    t, c = sp.t, sp.c
+    return t, np.array([(t[i + 1] + t[i + 2] + t[i + 3]) / 3.0 for i in range(len(c))]), c
+
+
+def planar_joint_curve(profile: PlanarProfile, z: float, ext, end_slopes=None):
+    """The extended profile as one exact B-spline edge in the plane at frame coordinate ``z``
+    (the section of :func:`planar_joint_face` there)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.Geom import Geom_BSplineCurve
+    from OCP.TColgp import TColgp_Array1OfPnt
+
+    t, greville, c = _profile_poles(profile, ext, end_slopes)
+    pts = profile.frame.to_world(greville, c, float(z))
+    poles = TColgp_Array1OfPnt(1, len(pts))
+    for i, q in enumerate(pts):
+        poles.SetValue(i + 1, gp_Pnt(*map(float, q)))
+    uk, um = _knots_mults(t)
+    knots, mults = TColStd_Array1OfReal(1, len(uk)), TColStd_Array1OfInteger(1, len(um))
+    for i, (k, m) in enumerate(zip(uk, um)):
+        knots.SetValue(i + 1, float(k))
+        mults.SetValue(i + 1, int(m))
+    return BRepBuilderAPI_MakeEdge(Geom_BSplineCurve(poles, knots, mults, 3)).Edge()
+
+
 def planar_joint_face(profile: PlanarProfile, z_range, ext, end_slopes=None):
     """The swept profile as one exact B-spline face over x ∈ [−ext, a + ext], z ∈ z_range (frame
     coords); ``ext`` and ``end_slopes``: see :func:`extended_profile_spline`."""
-    sp = extended_profile_spline(profile, ext, end_slopes)
-    t, c = sp.t, sp.c
-    greville = np.array([(t[i + 1] + t[i + 2] + t[i + 3]) / 3.0 for i in range(len(c))])
+    t, greville, c = _profile_poles(profile, ext, end_slopes)
     z0, z1 = map(float, z_range)
     fr = profile.frame
     poles = np.stack([fr.to_world(greville, c, z0), fr.to_world(greville, c, z1)], axis=1)
@@ -202,14 +227,94 @@ def frame_range(shape, origin, axis, pad: float) -> tuple[float, float]:
     return float(d.min() - pad), float(d.max() + pad)
 
 
-def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05):
-    """Tool face for :func:`split_union` spanning the union's extent through the thickness (plus a pad)."""
+def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05, with_ends: bool = False):
+    """Tool face for :func:`split_union` spanning the union's extent through the thickness (plus a
+    pad); ``with_ends``: also its :func:`extension_ends`."""
     diag = float(np.linalg.norm(np.ptp(bbox_corners(union), axis=0)))
     pad = pad_fraction * diag
     z_range = frame_range(union, profile.frame.origin, profile.frame.ez, pad)
     ends = extension_ends(profile, union, pad, 0.5 * sum(z_range))
     face, surf = planar_joint_face(profile, z_range, [e for _, e in ends], [s for s, _ in ends])
-    return face, surf
+    return (face, surf, ends) if with_ends else (face, surf)
+
+
+def prism_cap(union, axis):
+    """(the union's planar faces at its low end along ``axis``, its extent along it): the cap a
+    prism's section can be split in and swept from."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Plane
+
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    levels = []  # (offset along the axis, face) of the faces normal to it (the bounding box is padded)
+    for f in sub_shapes(union, TopAbs_FACE):
+        surf = BRepAdaptor_Surface(f)
+        if surf.GetType() != GeomAbs_Plane:
+            continue
+        pl = surf.Plane()
+        d, o = pl.Axis().Direction(), pl.Location()
+        if abs(abs(d.X() * axis[0] + d.Y() * axis[1] + d.Z() * axis[2]) - 1.0) <= 1e-9:
+            levels.append((o.X() * axis[0] + o.Y() * axis[1] + o.Z() * axis[2], f))
+    if not levels:
+        return [], 0.0
+    lo, hi = min(v for v, _ in levels), max(v for v, _ in levels)
+    tol = 1e-9 * max(1.0, hi - lo)
+    return [f for v, f in levels if v - lo <= tol], hi - lo
+
+
+def split_prism_union(shape_a, shape_b, profile: PlanarProfile, union=None, pad_fraction: float = 0.05) -> SplitResult:
+    """:func:`split_union` for two prisms along the profile's plane normal (a planar assembly):
+    the union's cap face is split by the extended profile curve (a 2D split: curve–curve
+    intersections) and the pieces are swept through the thickness as one compound, so the two
+    new parts share their joint face.
+
+    A 3D split by the swept tool face intersects it with the caps numerically: on the 14-brick
+    bonded tower the first split of two plain boxes left edges 2.3e-3 mm out of tolerance, and
+    those grew with every later split until volumes missed the 1e-6 check (1.3e-6). Swept
+    pieces keep the profile's exact curve and OCC's 1e-7 tolerances. ``None`` when the union
+    has no single cap face (its faces not merged), for the caller's 3D split."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.gp import gp_Vec
+
+    union = fuse(shape_a, shape_b) if union is None else union
+    axis = profile.frame.ez
+    caps, thickness = prism_cap(union, axis)
+    if len(caps) != 1:
+        return None
+    tool, _, ends = planar_joint_tool(profile, union, pad_fraction, with_ends=True)
+    zc = float((np.asarray(_face_point(caps[0])) - profile.frame.origin) @ axis)
+    edge = planar_joint_curve(profile, zc, [e for _, e in ends], [s for s, _ in ends])
+    faces = boolean(BRepAlgoAPI_Splitter(), [caps[0]], [edge])
+    if faces is None:
+        raise RuntimeError("splitter failed on the section")
+    # a curve along the section's boundary (a tangent extension on an edge) leaves slivers as
+    # wide as OCC's tolerance (2.4e-7 mm² on the 30° bonded tower); dropped, they change the
+    # volumes by less than 1e-8
+    pieces = sub_shapes(faces, TopAbs_FACE)
+    kept = [f for f in pieces if area(f) > 1e-8 * area(caps[0])]
+    if len(kept) < len(pieces):
+        faces = _as_one(kept)
+    swept = BRepPrimAPI_MakePrism(faces, gp_Vec(*map(float, thickness * axis))).Shape()
+    # the swept curves' faces as B-spline surfaces (degree 3 × 1, exact): OCC's volume integration
+    # does not converge on a linear extrusion of a B-spline with kinks (±1 % on a plain n-type
+    # joint, whatever the tolerance), and does on the B-spline surface (to 1e-15)
+    from OCP.ShapeCustom import ShapeCustom
+
+    swept = ShapeCustom.ConvertToBSpline_s(swept, True, False, False, False)
+    side_a, side_b, notes = [], [], []
+    for sol in sub_shapes(swept, TopAbs_SOLID):
+        (side_a if _side_of(sol, shape_a, shape_b) == "a" else side_b).append(sol)
+    if len(side_a) != 1 or len(side_b) != 1:
+        notes.append(f"split gave {len(side_a)} piece(s) for A and {len(side_b)} for B (expected 1 each)")
+    return SplitResult(_as_one(side_a), _as_one(side_b), union, tool, len(side_a), len(side_b), notes)
+
+
+def _face_point(face) -> tuple[float, float, float]:
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+
+    surf = BRepAdaptor_Surface(face)
+    p = surf.Value(0.5 * (surf.FirstUParameter() + surf.LastUParameter()),
+                   0.5 * (surf.FirstVParameter() + surf.LastVParameter()))
+    return p.X(), p.Y(), p.Z()
 
 
 def extension_slopes(profile: PlanarProfile, union, ext: float, z: float):

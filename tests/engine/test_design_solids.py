@@ -39,6 +39,38 @@ def test_planar_joint_split_is_valid_and_conserves_volume(kind, params):
     assert chk.joint_gap < 1e-9
 
 
+def _max_edge_tolerance(shape) -> float:
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    exp, worst = TopExp_Explorer(shape, TopAbs_EDGE), 0.0
+    while exp.More():
+        worst = max(worst, S.BRep_Tool.Tolerance_s(TopoDS.Edge_s(exp.Current())))
+        exp.Next()
+    return worst
+
+
+@pytest.mark.parametrize("kind,params", [("n", (2.0, 1.5, 2.0)), ("n", (0.8, -3.5, 0.8)), ("z", (1.5, 1.0, 1.2, 1.5))])
+def test_prism_split_is_exact_and_keeps_occ_tolerances(kind, params):
+    """Two prisms split in their section and swept: volumes to 1e-12 (the 3D split of the same
+    boxes by the swept face: the same volumes), edges within OCC's 1e-7, the joint face shared."""
+    A, B = boxes()
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, kind, params, ends="clamped")
+    res = S.split_prism_union(A, B, p)
+    chk = S.check_split(res, A, B)
+    assert chk.ok, chk.problems
+    assert chk.volume_a == pytest.approx(120.0 + T * p.area_between_chord(), rel=1e-12)
+    assert chk.volume_rel_error < 1e-13
+    assert max(_max_edge_tolerance(res.part_a), _max_edge_tolerance(res.part_b)) < 2e-7
+    shared = [f for f in S.sub_shapes(res.part_a, S.TopAbs_FACE)
+              if any(f.IsSame(g) for g in S.sub_shapes(res.part_b, S.TopAbs_FACE))]
+    assert len(shared) == 1 and S.area(shared[0]) == pytest.approx(T * p.length(), rel=1e-7)
+    tool, _ = S.planar_joint_tool(p, S.fuse(A, B))
+    three_d = S.check_split(S.split_union(A, B, tool), A, B)
+    assert three_d.volume_a == pytest.approx(chk.volume_a, rel=1e-9)
+
+
 def test_tool_is_turned_where_its_tangent_runs_into_the_part_that_goes_on():
     """A goes on 4 mm beyond the contact's right end, where the profile's end tangent dips into it:
     the straight continuation would end inside A (OCC: "a shell is not closed"), so that end's
@@ -63,6 +95,30 @@ def test_tool_is_turned_where_its_tangent_runs_into_the_part_that_goes_on():
         chk = S.check_split(S.split_union(A, B, S.planar_joint_tool(p, union)[0], union=union), A, B)
         assert chk.volume_a == pytest.approx(168.0 + T * p.area_between_chord(), rel=1e-7)
         assert chk.volume_rel_error < 1e-8 and chk.joint_gap < 1e-9
+
+
+def test_tool_ends_short_between_the_parts_where_every_line_from_the_end_runs_in():
+    """A T-junction as on the 30 degree bonded tower: beyond the contact's left end a 0.2 mm
+    channel runs between B's overhang and A's ledge, and a post of A stands in it 0.5 mm from
+    the end. Every line from the end (the tangent, turned 15-45 degrees) enters A or B within the
+    pad, so the tangent's line is cut short halfway to the post: the full line cuts the post in
+    two, the short one splits the union exactly."""
+    A = S.fuse(S.fuse(S.box((0, 0, -4), (10, T, 4)), S.box((-3, 0, -4), (3, T, 3.9))),
+               S.box((-0.7, 0, -0.1), (0.2, T, 0.15)))
+    B = S.fuse(S.box((0, 0, 0), (10, T, 5)), S.box((-3, 0, 0.1), (3, T, 4.9)))
+    union = S.fuse(A, B)
+    ext = 0.05 * float(np.linalg.norm(np.ptp(S.bbox_corners(union), axis=0)))
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, 1.5, 2.0), ends="clamped")
+    z_range = S.frame_range(union, p.frame.origin, p.frame.ez, ext)
+    (s0, e0), (s1, e1) = S.extension_ends(p, union, ext, 0.5 * sum(z_range))
+    assert ext > 0.7 and abs(s0) < 1e-12 and abs(s1) < 1e-12  # the clamped ends' tangents: the chord
+    assert e0 == pytest.approx(0.25, abs=1e-6) and e1 == ext
+    full = S.check_split(S.split_union(A, B, S.planar_joint_face(p, z_range, ext)[0], union=union), A, B)
+    assert not full.ok
+    chk = S.check_split(S.split_union(A, B, S.planar_joint_tool(p, union)[0], union=union), A, B)
+    assert chk.ok, chk.problems
+    assert chk.volume_a == pytest.approx(S.volume(A) + T * p.area_between_chord(), rel=1e-9)
+    assert chk.volume_rel_error < 1e-9 and chk.joint_gap < 1e-9
 
 
 def test_joint_face_is_the_exact_profile():
