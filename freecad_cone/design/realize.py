@@ -331,7 +331,12 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
         aim = viol
         if alpha_deg is not None:
-            ne = nrm @ ee
+            # n̂·e is unimodal in the slope y' (largest where n̂ ∥ e), so its minimum over the whole
+            # profile is at the samples or at y''s exact extremes: between two samples of a sharp
+            # 4 mm joint the flank turned 0.02° past α, and its brick missed α on the solids
+            s_ext = np.array(prof.slope_range())
+            n_ext = (np.outer(-s_ext, prof.frame.ex) + prof.frame.ey) / np.sqrt(1.0 + s_ext ** 2)[:, None]
+            ne = np.concatenate([nrm @ ee, n_ext @ ee])
             viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
             aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
         rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
