@@ -264,6 +264,27 @@ def test_bonded_tower_with_side_contacts_is_designed_into_equilibrium():
     assert worst < 1e-9 * before / len(parts)
 
 
+def test_tree_like_puzzle_is_designed_into_equilibrium():
+    """A MOCCA Fig. 18-like puzzle of our own geometry (7 parts, 10 contacts, alpha 10 as MOCCA's
+    Tree): the branches hang on the trunk by vertical contacts and fall with planar ones. Until
+    session 7 it was designed into neither equilibrium nor assemblability: its 4 mm contacts
+    between two corners had no feasible joint (the boundary samples' chord error exceeded their
+    margin), and splits grew OCC's tolerances until volumes missed the 1e-6 check."""
+    shapes = prisms_from_polygons(DS.tree(), 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, workers=2)
+    assert not r.equilibrium_before and r.energy_before > 0.1
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert len(r.joints) == 10
+    assert all(d["half_angle_deg"] >= 10.0 for d in r.disassembly_after.values())
+    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
+    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
+    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
+    assert all(is_valid(s) for s in after.values())
+    parts = list(after.values())
+    worst = max(common_volume(a, b) for i, a in enumerate(parts) for b in parts[i + 1:])
+    assert worst < 1e-9 * before / len(parts)
+
+
 def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
     """3D: a box overhanging its support diagonally (centroid outside the support) topples; a deep
     patch joint (a peg whose walls resist the toppling) holds it and it still comes out upwards."""
