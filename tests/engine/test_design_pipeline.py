@@ -240,6 +240,17 @@ def test_ten_part_stack_is_designed_into_equilibrium():
     assert all(is_valid(s) for s in after.values())
 
 
+def _assert_solids_sound(r, shapes):
+    """The design's parts (new or kept): valid, the total volume conserved to 1e-6, no overlap."""
+    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
+    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
+    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
+    assert all(is_valid(s) for s in after.values())
+    parts = list(after.values())
+    worst = max(common_volume(a, b) for i, a in enumerate(parts) for b in parts[i + 1:])
+    assert worst < 1e-9 * before / len(parts)
+
+
 def test_bonded_tower_with_side_contacts_is_designed_into_equilibrium():
     """Three courses of two bricks in running bond leaning 30 degrees (11 contacts, four of them
     between bricks of one course): not in equilibrium with planar contacts; after the design in
@@ -255,13 +266,7 @@ def test_bonded_tower_with_side_contacts_is_designed_into_equilibrium():
     assert all(d["half_angle_deg"] >= ALPHA for d in r.disassembly_after.values())
     built = [j for j in r.joints if not j.split_problems]
     assert len(built) >= 10, [j.split_problems for j in r.joints]
-    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
-    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
-    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
-    assert all(is_valid(s) for s in after.values())
-    parts = list(after.values())
-    worst = max(common_volume(a, b) for i, a in enumerate(parts) for b in parts[i + 1:])
-    assert worst < 1e-9 * before / len(parts)
+    _assert_solids_sound(r, shapes)
 
 
 def test_tree_like_puzzle_is_designed_into_equilibrium():
@@ -276,13 +281,7 @@ def test_tree_like_puzzle_is_designed_into_equilibrium():
     assert r.equilibrium_after and r.assemblable_after, r.summary()
     assert len(r.joints) == 10
     assert all(d["half_angle_deg"] >= 10.0 for d in r.disassembly_after.values())
-    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
-    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
-    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
-    assert all(is_valid(s) for s in after.values())
-    parts = list(after.values())
-    worst = max(common_volume(a, b) for i, a in enumerate(parts) for b in parts[i + 1:])
-    assert worst < 1e-9 * before / len(parts)
+    _assert_solids_sound(r, shapes)
 
 
 def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
