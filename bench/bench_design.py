@@ -2,7 +2,7 @@
 
     python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~40 s,
         --quick ~5 s; --sphere adds Fig. 16c, ~70 s; --paper-size the 14-brick towers and the
-        Tree-like puzzle, ~10 min)
+        Tree-like puzzle, ~3 min)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
