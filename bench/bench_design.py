@@ -1,15 +1,16 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
     python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~40 s,
-        --quick ~5 s; --sphere adds Fig. 16c, ~70 s; --paper-size the 14-brick towers and the
-        Tree-like puzzle, ~3 min)
+        --quick ~5 s; --sphere adds Fig. 16c, ~70 s; --paper-size the 14-brick towers, the
+        Tree-like puzzle and a Horse-sized 3D assembly, ~4 min)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
 not the paper's 14-part, 28-joint tower; ``--paper-size`` adds towers of that size (14 bricks in
 running bond + base, 27 joints) at 10° and 30°, and a Tree-like puzzle (``samples.tree``, our
-own geometry: 7 parts, 10 contacts, α 10° as in MOCCA's Tree). Our Stack is 9 blocks + base (the paper's has 10
-parts).
+own geometry: 7 parts, 10 contacts, α 10° as in MOCCA's Tree) and a 3D assembly of the Horse's
+size (``samples.horse_like``, boxes: 13 parts on a ground slab, 15 contacts). Our Stack is 9
+blocks + base (the paper's has 10 parts).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from freecad_cone.design.pipeline import design_assembly  # noqa: E402
 from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_polygons  # noqa: E402
 
 PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04,
-             "sphere, key +z": 2.98, "bonded tower 10": 0.23, "bonded tower 30": 0.38, "tree-like": 0.37}
+             "sphere, key +z": 2.98, "bonded tower 10": 0.23, "bonded tower 30": 0.38, "tree-like": 0.37,
+             "horse-like (3D)": 9.82}
 
 
 def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
@@ -37,6 +39,7 @@ def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
         for t in (10, 30):
             yield f"bonded tower {t}", DS.bonded_tower(7, t), "base", 5.0
         yield "tree-like", DS.tree(), "base", 10.0
+        yield "horse-like (3D)", "horse", "ground", 5.0
     if quick:
         return
     for t in (10, 20, 30):
@@ -54,6 +57,8 @@ def shapes_of(polys):
                 ("block", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))]
     if polys == "sphere":
         return DS.sphere_pieces(30.0)
+    if polys == "horse":
+        return DS.horse_like()
     if polys == "diagonal":
         return [("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))]
     return prisms_from_polygons(polys, 10.0)

@@ -253,40 +253,56 @@ def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
     return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts, side), da, db)
 
 
+def _all_face_normals(shapes) -> np.ndarray:
+    from .boundary import face_normals
+
+    normals = []
+    for _, shape in shapes:
+        for face in S.faces(shape):
+            pl = S.face_plane(face)
+            normals.extend([pl[1]] if pl is not None else face_normals(face))
+    return np.array(normals)
+
+
+def _sides_and_caps(normals, axis) -> bool:
+    dots = np.abs(normals @ axis)
+    return bool(np.all((dots < 1e-7) | (dots > 1 - 1e-7)))
+
+
+def _extent_spread(shapes, axis) -> tuple[float, float]:
+    """(how far the parts' extents along ``axis`` differ, the largest part's size)."""
+    ext = np.array([[(S.bounding_box(s)[0] @ axis), (S.bounding_box(s)[1] @ axis)] for _, s in shapes])
+    size = max(float(np.ptp(np.vstack(S.bounding_box(s)), axis=0).max()) for _, s in shapes)
+    return float(np.ptp(ext[:, 0]) + np.ptp(ext[:, 1])), size
+
+
+def is_prism_assembly(shapes, axis) -> bool:
+    """Every part a prism along ``axis`` (faces ±axis or ⊥ axis) and all of one extent along it:
+    what the 2D design needs. Contact normals all ⊥ one axis do not make an assembly planar: a
+    3D horse of boxes has them (vertical and fore–aft contacts), but legs side by side."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    spread, size = _extent_spread(shapes, axis)
+    return spread <= 1e-6 * size and _sides_and_caps(_all_face_normals(shapes), axis)
+
+
 def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
     """The common extrusion axis of a planar assembly: every face's normal is ±axis (caps) or
     ⊥ axis (sides), the axis is ⊥ gravity and, among such axes (a box is a prism three ways),
     the one along which every part has the same extent (a slab of equal thickness).
 
     Needed for stacks, whose contact normals are all parallel and so do not fix the plane."""
-    normals = []
-    for _, shape in shapes:
-        for face in S.faces(shape):
-            pl = S.face_plane(face)
-            if pl is not None:
-                normals.append(pl[1])
-                continue
-            from .boundary import face_normals
-
-            normals.extend(face_normals(face))
-    normals = np.array(normals)
+    normals = _all_face_normals(shapes)
     cands = []
     for cand in normals:
         if abs(cand @ gravity) > 1e-9 or any(abs(abs(cand @ c) - 1) < 1e-9 for c in cands):
             continue
-        dots = np.abs(normals @ cand)
-        if np.all((dots < 1e-7) | (dots > 1 - 1e-7)):
+        if _sides_and_caps(normals, cand):
             cands.append(cand * np.sign(cand[int(np.argmax(np.abs(cand)))]))
     if not cands:
         return None
-
-    def spread(axis):
-        ext = np.array([[(S.bounding_box(s)[0] @ axis), (S.bounding_box(s)[1] @ axis)] for _, s in shapes])
-        return float(np.ptp(ext[:, 0]) + np.ptp(ext[:, 1]))
-
-    best = min(cands, key=spread)
-    size = max(float(np.ptp(np.vstack(S.bounding_box(s)), axis=0).max()) for _, s in shapes)
-    return best if spread(best) <= 1e-6 * size else None  # parts offset along it: a 3D problem
+    best = min(cands, key=lambda a: _extent_spread(shapes, a)[0])
+    spread, size = _extent_spread(shapes, best)
+    return best if spread <= 1e-6 * size else None  # parts offset along it: a 3D problem
 
 
 def _kinds(joint_type: str):
@@ -358,9 +374,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     seq = structure.names
     g = np.asarray(gravity, float) / np.linalg.norm(gravity)
     axis = structure.prism_axis
+    if axis is not None and not is_prism_assembly(named, axis):
+        axis = None  # the contacts' normals share a plane, but the parts are no prisms of one thickness
     if axis is None:
         axis = prism_axis_of_shapes(named, g)
-        structure = replace(structure, prism_axis=axis)
+    structure = replace(structure, prism_axis=axis)
     planar = axis is not None and abs(g @ axis) < 1e-9
     if not structure.contacts:
         raise ModelError("the parts do not touch: no contact to turn into a joint")

@@ -11,7 +11,10 @@
 * :func:`scarecrow` — MOCCA Fig. 15-like: a post on a grounded base with two arms hung on its
   sides by vertical contacts only (not in equilibrium with planar contacts);
 * :func:`sphere_pieces` — MOCCA Fig. 16's 6-part sphere (3D OCP solids): the sphere cut by the
-  planes x = ±y, y = ±z, z = ±x into one piece around each half-axis, 12 planar contacts.
+  planes x = ±y, y = ±z, z = ±x into one piece around each half-axis, 12 planar contacts;
+* :func:`horse_like` — a 3D assembly of MOCCA's Horse's size (13 parts on a grounded slab; our own
+  geometry, boxes): four two-part legs under a body, a neck and a tail on the body's end faces and
+  a head on the neck's, 15 contacts. The neck, head and tail hang on vertical contacts.
 """
 
 from __future__ import annotations
@@ -90,3 +93,19 @@ def sphere_pieces(radius: float = 30.0) -> list[tuple[str, object]]:
             piece = sphere.intersect(pyramid).Solids()[0]
             out.append((("+" if sign > 0 else "-") + "xyz"[k], piece.wrapped))
     return out
+
+
+def horse_like() -> list[tuple[str, object]]:
+    """[(name, OCP solid)]: "ground" (to be grounded), legs ``leg{k}l`` / ``leg{k}u`` (k = 0..3),
+    "body", "neck", "head", "tail" (see the module docstring)."""
+    from ..motion.samples import box
+
+    parts = {"ground": box(-20, -20, -5, 100, 52, 5)}
+    for k, (x, y) in enumerate([(0, 0), (0, 8), (36, 0), (36, 8)]):
+        parts[f"leg{k}l"] = box(x, y, 0, 4, 4, 10)
+        parts[f"leg{k}u"] = box(x, y, 10, 4, 4, 10)
+    parts["body"] = box(0, 0, 20, 40, 12, 10)
+    parts["neck"] = box(40, 2, 24, 8, 8, 14)
+    parts["head"] = box(48, 2, 32, 12, 8, 6)
+    parts["tail"] = box(-6, 4, 22, 6, 4, 6)
+    return [(n, s.wrapped) for n, s in parts.items()]

@@ -505,3 +505,33 @@ def test_3d_mortise_and_tenon_variant_keeps_equilibrium_with_one_removal_directi
     for t in (g.e1, -g.e1, g.e2, -g.e2):
         d = math.cos(math.radians(3)) * u + math.sin(math.radians(3)) * t
         assert np.min(normals @ d) < -1e-3  # blocked 3° off u: a wall
+
+
+def test_parts_that_are_not_prisms_of_one_thickness_are_designed_in_3d():
+    """The horse-like assembly's contact normals all lie in the x-z plane (vertical contacts and
+    fore-aft ones), so the contacts alone make it look planar; but its legs stand side by side
+    and its parts differ in depth, so a 2D design of one section would be wrong. The 6-block
+    tower's prisms are planar."""
+    from freecad_cone.design.pipeline import is_prism_assembly
+    from freecad_cone.motion.structure import from_shapes
+
+    horse = DS.horse_like()
+    axis = from_shapes(horse, ["ground"]).prism_axis
+    assert axis is not None and abs(abs(axis[1]) - 1) < 1e-9
+    assert not is_prism_assembly(horse, axis)
+    tower = [(n, getattr(s, "wrapped", s)) for n, s in prisms_from_polygons(DS.leaning_tower(6, 20.0), 10.0)]
+    assert is_prism_assembly(tower, np.array([0.0, 1.0, 0.0]))
+
+
+def test_a_post_with_a_deeper_beam_is_designed_as_3d_patches():
+    """A post carries a beam twice its depth, a block hangs on the beam's end face: the contact
+    normals (z, x) share the x-z plane, so until session 7 the design took it as planar and cut
+    one section through parts of different depth (the 2D splits failed, "OCC found no distance")."""
+    from freecad_cone.motion.samples import box
+
+    shapes = [("ground", box(-10, -10, -5, 40, 30, 5).wrapped), ("post", box(0, 0, 0, 6, 6, 12).wrapped),
+              ("beam", box(0, -3, 12, 16, 12, 6).wrapped), ("end", box(16, 0, 13, 5, 6, 4).wrapped)]
+    r = design_assembly(shapes=shapes, grounded=["ground"], alpha_deg=ALPHA, max_iterations=1)
+    assert not r.planar
+    assert all(j.realisation.kind.startswith("patch") for j in r.joints)
+    assert len(r.joints) == 3 and sum(not j.split_problems for j in r.joints) >= 2, r.summary()
