@@ -723,13 +723,12 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
     from .solids import check_split, patch_joint_shell, planar_joint_tool, split_prism_union, split_union
 
     try:
-        res = split_prism_union(shape_a, shape_b, rz.geometry, union) if planar else None
-        if res is None and planar:
-            tool, _ = planar_joint_tool(rz.geometry, union)
-            res = split_union(shape_a, shape_b, tool, union=union)
-        elif res is None:
-            big = _grown_polygon(site, union)
-            tool, _ = patch_joint_shell(rz.geometry, big)
+        if planar:  # the section split; the 3D one when the union has no single cap face
+            res = split_prism_union(shape_a, shape_b, rz.geometry, union)
+            if res is None:
+                res = split_union(shape_a, shape_b, planar_joint_tool(rz.geometry, union)[0], union=union)
+        else:
+            tool, _ = patch_joint_shell(rz.geometry, _grown_polygon(site, union))
             res = split_union(shape_a, shape_b, tool, union=union)
         chk = check_split(res, shape_a, shape_b)
         problems = list(chk.problems)

@@ -106,9 +106,9 @@ class Realisation:
 
 
 class BoundaryDistance:
-    """Distance to the boundary of the union of two parts in the joint's plane (2D) or to its
-    surface (3D), from dense boundary samples (KD-tree), minus the sampling's chord error; signed
-    (< 0 outside) when an inside test is given."""
+    """Distance to the surface of the union of two parts (3D joints), from dense boundary samples
+    (KD-tree), minus the sampling's chord error; signed (< 0 outside) when an inside test is
+    given. 2D joints use the exact :class:`LoopDistance`."""
 
     def __init__(self, boundary_points: np.ndarray, region=None):
         self.region = region  # optional inside test (PlanarRegion, SurfaceSide): then signed, < 0 outside
