@@ -164,19 +164,3 @@ class SurfaceSide:
         p = np.atleast_2d(p)
         _, i = self.tree.query(p)
         return np.einsum("ij,ij->i", p - self.pts[i], self.nrm[i]) <= 0.0
-
-
-def face_normals(face, n: int = 5) -> list[np.ndarray]:
-    """Unit normals on an n × n parameter grid of a face (for the prism test of curved faces)."""
-    from OCP.BRepLProp import BRepLProp_SLProps
-
-    surf = BRepAdaptor_Surface(face, True)
-    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
-    out = []
-    for u in np.linspace(u0, u1, n):
-        for v in np.linspace(v0, v1, n):
-            props = BRepLProp_SLProps(surf, float(u), float(v), 1, 1e-9)
-            if props.IsNormalDefined():
-                d = props.Normal()
-                out.append(np.array([d.X(), d.Y(), d.Z()]))
-    return out

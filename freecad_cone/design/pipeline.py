@@ -32,7 +32,16 @@ from ..motion import shapes as S
 from ..motion.analysis import assemblability, interlocking_held, is_interlocking, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
-from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density
+from ..motion.structure import (
+    DEFAULT_DENSITY,
+    Body,
+    Structure,
+    all_face_normals,
+    extent_spread,
+    from_shapes,
+    parse_density,
+    sides_and_caps,
+)
 from ..occ import is_occ_error
 from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
@@ -253,55 +262,23 @@ def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
     return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts, side), da, db)
 
 
-def _all_face_normals(shapes) -> np.ndarray:
-    from .boundary import face_normals
-
-    normals = []
-    for _, shape in shapes:
-        for face in S.faces(shape):
-            pl = S.face_plane(face)
-            normals.extend([pl[1]] if pl is not None else face_normals(face))
-    return np.array(normals)
-
-
-def _sides_and_caps(normals, axis) -> bool:
-    dots = np.abs(normals @ axis)
-    return bool(np.all((dots < 1e-7) | (dots > 1 - 1e-7)))
-
-
-def _extent_spread(shapes, axis) -> tuple[float, float]:
-    """(how far the parts' extents along ``axis`` differ, the largest part's size)."""
-    ext = np.array([[(S.bounding_box(s)[0] @ axis), (S.bounding_box(s)[1] @ axis)] for _, s in shapes])
-    size = max(float(np.ptp(np.vstack(S.bounding_box(s)), axis=0).max()) for _, s in shapes)
-    return float(np.ptp(ext[:, 0]) + np.ptp(ext[:, 1])), size
-
-
-def is_prism_assembly(shapes, axis) -> bool:
-    """Every part a prism along ``axis`` (faces ±axis or ⊥ axis) and all of one extent along it:
-    what the 2D design needs. Contact normals all ⊥ one axis do not make an assembly planar: a
-    3D horse of boxes has them (vertical and fore–aft contacts), but legs side by side."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    spread, size = _extent_spread(shapes, axis)
-    return spread <= 1e-6 * size and _sides_and_caps(_all_face_normals(shapes), axis)
-
-
 def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
     """The common extrusion axis of a planar assembly: every face's normal is ±axis (caps) or
     ⊥ axis (sides), the axis is ⊥ gravity and, among such axes (a box is a prism three ways),
     the one along which every part has the same extent (a slab of equal thickness).
 
     Needed for stacks, whose contact normals are all parallel and so do not fix the plane."""
-    normals = _all_face_normals(shapes)
+    normals = all_face_normals(shapes)
     cands = []
     for cand in normals:
         if abs(cand @ gravity) > 1e-9 or any(abs(abs(cand @ c) - 1) < 1e-9 for c in cands):
             continue
-        if _sides_and_caps(normals, cand):
+        if sides_and_caps(normals, cand):
             cands.append(cand * np.sign(cand[int(np.argmax(np.abs(cand)))]))
     if not cands:
         return None
-    best = min(cands, key=lambda a: _extent_spread(shapes, a)[0])
-    spread, size = _extent_spread(shapes, best)
+    best = min(cands, key=lambda a: extent_spread(shapes, a)[0])
+    spread, size = extent_spread(shapes, best)
     return best if spread <= 1e-6 * size else None  # parts offset along it: a 3D problem
 
 
@@ -373,9 +350,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     structure = structure.reordered(seq)
     seq = structure.names
     g = np.asarray(gravity, float) / np.linalg.norm(gravity)
-    axis = structure.prism_axis
-    if axis is not None and not is_prism_assembly(named, axis):
-        axis = None  # the contacts' normals share a plane, but the parts are no prisms of one thickness
+    axis = structure.prism_axis  # from the contacts, for prisms of one thickness (from_shapes)
     if axis is None:
         axis = prism_axis_of_shapes(named, g)
     structure = replace(structure, prism_axis=axis)

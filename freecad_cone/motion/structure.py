@@ -125,6 +125,40 @@ def prism_axis_of(contacts: Sequence[Contact], tol: float = 1e-6) -> np.ndarray 
     return None
 
 
+def all_face_normals(shapes) -> np.ndarray:
+    from . import _occ_contacts as occ
+
+    out = []
+    for _, shape in shapes:
+        for face in S.faces(shape):
+            pl = S.face_plane(face)
+            out.extend([pl[1]] if pl is not None else occ.normal_samples(face, 5))
+    return np.array(out, float).reshape(-1, 3)
+
+
+def sides_and_caps(normals: np.ndarray, axis) -> bool:
+    """Every normal ±axis (a cap) or ⊥ axis (a side)."""
+    dots = np.abs(normals @ np.asarray(axis, float))
+    return bool(np.all((dots < 1e-7) | (dots > 1 - 1e-7)))
+
+
+def extent_spread(shapes, axis) -> tuple[float, float]:
+    """(how far the parts' extents along ``axis`` differ, the largest part's size)."""
+    ext = np.array([[(S.bounding_box(s)[0] @ axis), (S.bounding_box(s)[1] @ axis)] for _, s in shapes])
+    size = max(float(np.ptp(np.vstack(S.bounding_box(s)), axis=0).max()) for _, s in shapes)
+    return float(np.ptp(ext[:, 0]) + np.ptp(ext[:, 1])), size
+
+
+def is_prism_assembly(shapes, axis) -> bool:
+    """Every part a prism along ``axis`` (faces ±axis or ⊥ axis) and all of one extent along it:
+    what a planar (3-DOF) analysis and the 2D joint design assume. Contact normals all ⊥ one axis
+    do not make an assembly planar: a horse of boxes has them (vertical and fore–aft contacts),
+    but its legs stand side by side."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    spread, size = extent_spread(shapes, axis)
+    return spread <= 1e-6 * size and sides_and_caps(all_face_normals(shapes), axis)
+
+
 def from_polygons(polygons: Mapping[str, Sequence] | Sequence[tuple[str, Sequence]], grounded: Iterable[str] = (),
                   depth: float = 1.0, density: float = DEFAULT_DENSITY, tol: float | None = None,
                   rel_tol: float = REL_TOL) -> Structure:
@@ -151,7 +185,10 @@ def from_shapes(shapes: Sequence[tuple[str, object]], grounded: Iterable[str] = 
         vol, c = S.volume_centroid(shape)
         rho = density.get(name, DEFAULT_DENSITY) if isinstance(density, Mapping) else density
         bodies.append(Body(name, vol, c, rho, name in grounded))
-    return Structure(bodies, rep.contacts, rep.skipped, rep.tolerance, rep.length_scale, prism_axis_of(rep.contacts))
+    axis = prism_axis_of(rep.contacts)
+    if axis is not None and not is_prism_assembly(shapes, axis):
+        axis = None  # the contacts' normals share a plane, but the parts are no prisms of one thickness
+    return Structure(bodies, rep.contacts, rep.skipped, rep.tolerance, rep.length_scale, axis)
 
 
 def from_assembly(assembly: Assembly, density: float | None = None, tol: float | None = None,

@@ -512,13 +512,14 @@ def test_parts_that_are_not_prisms_of_one_thickness_are_designed_in_3d():
     fore-aft ones), so the contacts alone make it look planar; but its legs stand side by side
     and its parts differ in depth, so a 2D design of one section would be wrong. The 6-block
     tower's prisms are planar."""
-    from freecad_cone.design.pipeline import is_prism_assembly
-    from freecad_cone.motion.structure import from_shapes
+    from freecad_cone.motion.contacts import find_contacts
+    from freecad_cone.motion.structure import from_shapes, is_prism_assembly, prism_axis_of
 
     horse = DS.horse_like()
-    axis = from_shapes(horse, ["ground"]).prism_axis
+    axis = prism_axis_of(find_contacts(horse).contacts)
     assert axis is not None and abs(abs(axis[1]) - 1) < 1e-9
     assert not is_prism_assembly(horse, axis)
+    assert from_shapes(horse, ["ground"]).prism_axis is None
     tower = [(n, getattr(s, "wrapped", s)) for n, s in prisms_from_polygons(DS.leaning_tower(6, 20.0), 10.0)]
     assert is_prism_assembly(tower, np.array([0.0, 1.0, 0.0]))
 
