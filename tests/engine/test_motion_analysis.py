@@ -122,3 +122,15 @@ def test_planar_auto():
     assert analyse_stability(st, planar="auto", tilt_axis=(0, 1, 0)).planar is True
     with pytest.raises(ModelError, match="prism axis"):
         analyse_stability(st, planar=True, tilt_axis=(1, 0, 0))
+
+
+def test_planar_auto_keeps_a_3d_assembly_whose_contact_normals_share_a_plane_in_3d():
+    """A post under a beam twice its depth with a block on the beam's end face: every contact
+    normal lies in the x-z plane, but the parts are no prisms of one thickness, so planar="auto"
+    must analyse it in 3D (until session 7 it took the contacts' axis and analysed one plane)."""
+    shapes = [("ground", sm.box(-10, -10, -5, 40, 30, 5)), ("post", sm.box(0, 0, 0, 6, 6, 12)),
+              ("beam", sm.box(0, -3, 12, 16, 12, 6)), ("end", sm.box(16, 0, 13, 5, 6, 4))]
+    r = analyse_stability(from_shapes(shapes, grounded=["ground"]), planar="auto")
+    assert not r.planar
+    slab = [("a", sm.box(0, 0, 0, 20, 10, 5)), ("b", sm.box(5, 0, 5, 10, 10, 5)), ("c", sm.box(15, 0, 6, 5, 10, 3))]
+    assert analyse_stability(from_shapes(slab, grounded=["a"]), planar="auto").planar
