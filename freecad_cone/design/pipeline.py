@@ -32,16 +32,7 @@ from ..motion import shapes as S
 from ..motion.analysis import assemblability, interlocking_held, is_interlocking, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
-from ..motion.structure import (
-    DEFAULT_DENSITY,
-    Body,
-    Structure,
-    all_face_normals,
-    extent_spread,
-    from_shapes,
-    parse_density,
-    sides_and_caps,
-)
+from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density, prism_axis_of_shapes
 from ..occ import is_occ_error
 from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary
 from .joint_cone import planar_exact_cone
@@ -260,26 +251,6 @@ def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
     # pieces are wedges: unsigned, a bump through a wedge's tip looked far from the boundary)
     side = SurfaceSide(fpts, fnrm) if len(fpts) else None
     return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts, side), da, db)
-
-
-def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
-    """The common extrusion axis of a planar assembly: every face's normal is ±axis (caps) or
-    ⊥ axis (sides), the axis is ⊥ gravity and, among such axes (a box is a prism three ways),
-    the one along which every part has the same extent (a slab of equal thickness).
-
-    Needed for stacks, whose contact normals are all parallel and so do not fix the plane."""
-    normals = all_face_normals(shapes)
-    cands = []
-    for cand in normals:
-        if abs(cand @ gravity) > 1e-9 or any(abs(abs(cand @ c) - 1) < 1e-9 for c in cands):
-            continue
-        if sides_and_caps(normals, cand):
-            cands.append(cand * np.sign(cand[int(np.argmax(np.abs(cand)))]))
-    if not cands:
-        return None
-    best = min(cands, key=lambda a: extent_spread(shapes, a)[0])
-    spread, size = extent_spread(shapes, best)
-    return best if spread <= 1e-6 * size else None  # parts offset along it: a 3D problem
 
 
 def _kinds(joint_type: str):

@@ -239,8 +239,8 @@ def planar_joint_tool(profile: PlanarProfile, union, pad_fraction: float = 0.05,
 
 
 def prism_cap(union, axis):
-    """(the union's planar faces at its low end along ``axis``, its extent along it): the cap a
-    prism's section can be split in and swept from."""
+    """(the union's planar faces at its low end along ``axis``, that end's offset along it, the
+    union's extent along it): the cap a prism's section can be split in and swept from."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.GeomAbs import GeomAbs_Plane
 
@@ -255,10 +255,10 @@ def prism_cap(union, axis):
         if abs(abs(d.X() * axis[0] + d.Y() * axis[1] + d.Z() * axis[2]) - 1.0) <= 1e-9:
             levels.append((o.X() * axis[0] + o.Y() * axis[1] + o.Z() * axis[2], f))
     if not levels:
-        return [], 0.0
+        return [], 0.0, 0.0
     lo, hi = min(v for v, _ in levels), max(v for v, _ in levels)
     tol = 1e-9 * max(1.0, hi - lo)
-    return [f for v, f in levels if v - lo <= tol], hi - lo
+    return [f for v, f in levels if v - lo <= tol], lo, hi - lo
 
 
 def split_prism_union(shape_a, shape_b, profile: PlanarProfile, union=None, pad_fraction: float = 0.05) -> SplitResult:
@@ -274,15 +274,16 @@ def split_prism_union(shape_a, shape_b, profile: PlanarProfile, union=None, pad_
     has no single cap face (its faces not merged), for the caller's 3D split."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
     from OCP.gp import gp_Vec
+    from OCP.ShapeCustom import ShapeCustom
 
     union = fuse(shape_a, shape_b) if union is None else union
     axis = profile.frame.ez
-    caps, thickness = prism_cap(union, axis)
+    caps, low, thickness = prism_cap(union, axis)
     if len(caps) != 1:
         return None
     tool, _, ends = planar_joint_tool(profile, union, pad_fraction, with_ends=True)
-    zc = float((np.asarray(_face_point(caps[0])) - profile.frame.origin) @ axis)
-    edge = planar_joint_curve(profile, zc, [e for _, e in ends], [s for s, _ in ends])
+    edge = planar_joint_curve(profile, low - float(profile.frame.origin @ axis), [e for _, e in ends],
+                              [s for s, _ in ends])
     faces = boolean(BRepAlgoAPI_Splitter(), [caps[0]], [edge])
     if faces is None:
         raise RuntimeError("splitter failed on the section")
@@ -297,8 +298,6 @@ def split_prism_union(shape_a, shape_b, profile: PlanarProfile, union=None, pad_
     # the swept curves' faces as B-spline surfaces (degree 3 × 1, exact): OCC's volume integration
     # does not converge on a linear extrusion of a B-spline with kinks (±1 % on a plain n-type
     # joint, whatever the tolerance), and does on the B-spline surface (to 1e-15)
-    from OCP.ShapeCustom import ShapeCustom
-
     swept = ShapeCustom.ConvertToBSpline_s(swept, True, False, False, False)
     side_a, side_b, notes = [], [], []
     for sol in sub_shapes(swept, TopAbs_SOLID):
@@ -306,22 +305,6 @@ def split_prism_union(shape_a, shape_b, profile: PlanarProfile, union=None, pad_
     if len(side_a) != 1 or len(side_b) != 1:
         notes.append(f"split gave {len(side_a)} piece(s) for A and {len(side_b)} for B (expected 1 each)")
     return SplitResult(_as_one(side_a), _as_one(side_b), union, tool, len(side_a), len(side_b), notes)
-
-
-def _face_point(face) -> tuple[float, float, float]:
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-
-    surf = BRepAdaptor_Surface(face)
-    p = surf.Value(0.5 * (surf.FirstUParameter() + surf.LastUParameter()),
-                   0.5 * (surf.FirstVParameter() + surf.LastVParameter()))
-    return p.X(), p.Y(), p.Z()
-
-
-def extension_slopes(profile: PlanarProfile, union, ext: float, z: float):
-    """The slopes of :func:`extension_ends`, or None when both are the end tangents."""
-    ends = extension_ends(profile, union, ext, z)
-    tangents = (float(profile.slope(0.0)), float(profile.slope(profile.a)))
-    return None if all(s == t for (s, _), t in zip(ends, tangents)) else tuple(s for s, _ in ends)
 
 
 def extension_ends(profile: PlanarProfile, union, ext: float, z: float) -> list[tuple[float, float]]:

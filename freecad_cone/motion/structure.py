@@ -159,6 +159,26 @@ def is_prism_assembly(shapes, axis) -> bool:
     return spread <= 1e-6 * size and sides_and_caps(all_face_normals(shapes), axis)
 
 
+def prism_axis_of_shapes(shapes, gravity) -> np.ndarray | None:
+    """The common extrusion axis of a planar assembly: every face's normal is ±axis (caps) or
+    ⊥ axis (sides), the axis is ⊥ gravity and, among such axes (a box is a prism three ways),
+    the one along which every part has the same extent (a slab of equal thickness).
+
+    Needed for stacks, whose contact normals are all parallel and so do not fix the plane."""
+    normals = all_face_normals(shapes)
+    cands = []
+    for cand in normals:
+        if abs(cand @ gravity) > 1e-9 or any(abs(abs(cand @ c) - 1) < 1e-9 for c in cands):
+            continue
+        if sides_and_caps(normals, cand):
+            cands.append(cand * np.sign(cand[int(np.argmax(np.abs(cand)))]))
+    if not cands:
+        return None
+    best = min(cands, key=lambda a: extent_spread(shapes, a)[0])
+    spread, size = extent_spread(shapes, best)
+    return best if spread <= 1e-6 * size else None  # parts offset along it: a 3D problem
+
+
 def from_polygons(polygons: Mapping[str, Sequence] | Sequence[tuple[str, Sequence]], grounded: Iterable[str] = (),
                   depth: float = 1.0, density: float = DEFAULT_DENSITY, tol: float | None = None,
                   rel_tol: float = REL_TOL) -> Structure:

@@ -81,7 +81,9 @@ def test_tool_is_turned_where_its_tangent_runs_into_the_part_that_goes_on():
     for h, turned in ((1.5, False), (-1.5, True)):
         p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, h, 2.0))
         z_range = S.frame_range(union, p.frame.origin, p.frame.ez, ext)
-        slopes = S.extension_slopes(p, union, ext, 0.5 * sum(z_range))
+        ends = S.extension_ends(p, union, ext, 0.5 * sum(z_range))
+        tangents = (p.slope(0.0), p.slope(p.a))
+        slopes = None if all(s == t for (s, _), t in zip(ends, tangents)) else tuple(s for s, _ in ends)
         if not turned:
             assert slopes is None
             continue
