@@ -49,8 +49,8 @@ def section_loops(shape, origin, normal, spacing: float, curve_refine: int = 4) 
     from OCP.TopAbs import TopAbs_REVERSED
     from OCP.TopTools import TopTools_HSequenceOfShape
 
+    # the constructor builds the section (PerformNow): no second Build()
     sec = BRepAlgoAPI_Section(shape, gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal))))
-    sec.Build()
     edges = TopTools_HSequenceOfShape()
     exp = TopExp_Explorer(sec.Shape(), TopAbs_EDGE)
     while exp.More():

@@ -117,9 +117,9 @@ def distance(a, b) -> float:
 
 
 def common_volume(a, b) -> float:
-    op = BRepAlgoAPI_Common(a, b)
-    op.Build()
-    return volume(op.Shape()) if op.IsDone() else math.nan
+    # OCC's two-argument constructors already build: a Build() after one ran the Boolean twice
+    shape = boolean(BRepAlgoAPI_Common(), [a], [b])
+    return volume(shape) if shape is not None else math.nan
 
 
 def _bspline_surface(poles: np.ndarray, uknots, umults, vknots, vmults, udeg: int, vdeg: int) -> Geom_BSplineSurface:
@@ -386,11 +386,10 @@ def _prism(points_world, along) -> TopoDS_Shape:
 
 
 def _bop(op_cls, a, b) -> TopoDS_Shape:
-    op = op_cls(a, b)
-    op.Build()
-    if not op.IsDone():
+    shape = boolean(op_cls(), [a], [b])
+    if shape is None:
         raise RuntimeError(f"{op_cls.__name__} failed")
-    return op.Shape()
+    return shape
 
 
 def local_planar_split(profile: PlanarProfile, shape_a, shape_b, union=None, pad_fraction: float = 0.05) -> SplitResult:
@@ -613,22 +612,21 @@ def fuse(a, b, merge: bool = True) -> TopoDS_Shape:
     want = volume(a) + volume(b)
     for attempt in range(2):
         x, y = (a, b) if attempt == 0 else (BRepBuilderAPI_Copy(a).Shape(), BRepBuilderAPI_Copy(b).Shape())
-        op = BRepAlgoAPI_Fuse(x, y)
-        op.Build()
-        if not op.IsDone() or abs(volume(op.Shape()) - want) > 1e-6 * want:
+        fused = boolean(BRepAlgoAPI_Fuse(), [x], [y])
+        if fused is None or abs(volume(fused) - want) > 1e-6 * want:
             continue
         if not merge:
-            return op.Shape()
-        uni = ShapeUpgrade_UnifySameDomain(op.Shape(), True, True, True)
+            return fused
+        uni = ShapeUpgrade_UnifySameDomain(fused, True, True, True)
         try:
             uni.Build()
         except Exception as exc:  # StdFail_NotDone on a 2D bonded tower's local joint: keep the faces
             if not is_occ_error(exc):
                 raise
-            return op.Shape()
+            return fused
         # merging B-spline faces moves the volume a little (1.3e-6 relative on the 30° tower; the
         # realiser's sections and distances want the merged faces), an error of the merge more
-        return uni.Shape() if abs(volume(uni.Shape()) - want) <= 1e-5 * want else op.Shape()
+        return uni.Shape() if abs(volume(uni.Shape()) - want) <= 1e-5 * want else fused
     raise RuntimeError("fuse failed: OCC's union of the two parts is not a solid of their total volume")
 
 
