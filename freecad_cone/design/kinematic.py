@@ -55,6 +55,11 @@ ENERGY_TOL = 1e-9  # relative energy counted as equilibrium by the kinematic mod
 #: every bench case gives the same design (300 changed the diagonal overhang's). Single-key
 #: designs (L-BFGS phase 1) keep 3000: at 600 the sphere's design lost its interlocking
 PHASE1_MAX_ITER = 600
+#: phase 1's tie-break towards blunt joints (× Σ apertures), which phase 2 then maximises
+APERTURE_WEIGHT = 1e-6
+#: a phase-1 optimum short of equilibrium but with a relative energy below this is polished
+#: without the aperture term
+POLISH_ENERGY = 1e-5
 
 
 @dataclass
@@ -239,6 +244,12 @@ class KinematicDesign:
                 polished = self._solve(cases, phase=1, initial=r, hessian="exact")  # Newton, near the optimum
                 if polished.energy < r.energy:
                     r = polished
+            if not r.equilibrium and r.energy < POLISH_ENERGY:
+                # the energy alone, from near its optimum: the aperture term's pull (phase 2's job)
+                # kept the 13-part 3D assembly at E ~ 1e-8 through 3000 iterations
+                polished = self._solve(cases, phase=1, initial=r, hessian="exact", aperture_weight=0.0)
+                if polished.energy < r.energy:
+                    r = polished
             if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
                 p1 = r
             if p1.equilibrium and p1.assemblable:
@@ -277,7 +288,7 @@ class KinematicDesign:
             yield KinematicResult(cones, {}, math.inf, False, False, False, "start")
 
     def _solve(self, cases: list[LoadCase], phase: int, initial: KinematicResult | None,
-               hessian: str | None = None) -> KinematicResult:
+               hessian: str | None = None, aperture_weight: float = APERTURE_WEIGHT) -> KinematicResult:
         sysm, nt = self.system, self.nt
         x, x0, lbx, ubx = [], [], [], []
         g_expr, lbg, ubg = [], [], []
@@ -409,7 +420,7 @@ class KinematicDesign:
                 cons(res, 0.0, 0.0)
 
         if phase == 1:
-            f_obj = energy - 1e-6 * aperture_sum
+            f_obj = energy - aperture_weight * aperture_sum
         else:
             f_obj = -aperture_sum
         X = ca.vertcat(*x)
