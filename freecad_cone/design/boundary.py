@@ -164,3 +164,42 @@ class SurfaceSide:
         p = np.atleast_2d(p)
         _, i = self.tree.query(p)
         return np.einsum("ij,ij->i", p - self.pts[i], self.nrm[i]) <= 0.0
+
+
+def surface_triangles(shape, max_edge: float, deflection: float) -> np.ndarray:
+    """The shape's boundary as triangles (m, 3, 3): OCC's mesh (``BRepMesh_IncrementalMesh``,
+    linear ``deflection``), each triangle bisected at its longest edge until no edge is longer
+    than ``max_edge`` (planar faces come as a few long triangles; :class:`realize.MeshDistance`
+    finds a point's nearest triangle among those with the nearest centroids, which needs small ones)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopLoc import TopLoc_Location
+
+    BRepMesh_IncrementalMesh(shape, deflection, False, 0.2, False)
+    tris = []
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        face = TopoDS.Face_s(exp.Current())
+        loc = TopLoc_Location()
+        tri = BRep_Tool.Triangulation_s(face, loc)
+        exp.Next()
+        if tri is None:
+            continue
+        trsf = loc.Transformation()
+        nodes = np.array([[q.X(), q.Y(), q.Z()] for q in
+                          (tri.Node(i).Transformed(trsf) for i in range(1, tri.NbNodes() + 1))])
+        idx = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)]) - 1
+        tris.append(nodes[idx])
+    t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+    for _ in range(64):  # bisect each long triangle's longest edge (a fan of slivers stays a fan)
+        ln = np.linalg.norm(t - np.roll(t, -1, axis=1), axis=2)  # edge k runs from vertex k to k+1
+        k = np.argmax(ln, axis=1)
+        big = ln[np.arange(len(t)), k] > max_edge
+        if not np.any(big):
+            break
+        tb, kb = t[big], k[big]
+        rows = np.arange(len(tb))
+        p0, p1, p2 = tb[rows, kb], tb[rows, (kb + 1) % 3], tb[rows, (kb + 2) % 3]
+        mid = 0.5 * (p0 + p1)
+        t = np.concatenate([t[~big], np.stack([p0, mid, p2], 1), np.stack([mid, p1, p2], 1)])
+    return t

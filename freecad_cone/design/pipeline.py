@@ -34,7 +34,7 @@ from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density, prism_axis_of_shapes
 from ..occ import is_occ_error
-from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary
+from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary, surface_triangles
 from .joint_cone import planar_exact_cone
 from .kinematic import (
     ROBUST_TILT_DEG,
@@ -47,8 +47,10 @@ from .kinematic import (
 )
 from .profiles import N_TYPE, Z_TYPE
 from .realize import (
+    MARGIN_FRACTION,
     BoundaryDistance,
     LoopDistance,
+    MeshDistance,
     PatchSite,
     PlanarSite,
     Realisation,
@@ -62,6 +64,13 @@ MAX_ITERATIONS = 4
 RETRY_MARGIN = 0.2  # of the contact's span, when a joint's split fails (default margin 0.08)
 DEFAULT_ALPHA_DEG = 5.0
 MAX_PATCH_TILT_DEG = 80.0
+#: 3D: a joint's margin is measured to the union's triangles (:class:`realize.MeshDistance`) when
+#: the boundary samples' nominal chord error (half their step) exceeds this fraction of it (the
+#: realiser's margin is at most MARGIN_FRACTION × the contact's span). The nominal one: the
+#: measured one (half the largest gap between samples) grows where a face's (u, v) grid leaves
+#: part of it unsampled, and switched some of the sphere's later joints too (one fewer built)
+EXACT_MARGIN_FRACTION = 0.5
+MESH_DEFLECTION = 0.05  # of the 3D boundary's step: the triangles' chord error
 
 
 @dataclass
@@ -250,7 +259,13 @@ def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
     # signed: a joint must not leave the union through the far side of a thin part (the sphere's
     # pieces are wedges: unsigned, a bump through a wedge's tip looked far from the boundary)
     side = SurfaceSide(fpts, fnrm) if len(fpts) else None
-    return PatchSite(np.asarray(site.contact.points, float), site.normal, BoundaryDistance(pts, side), da, db)
+    if 0.5 * spacing > EXACT_MARGIN_FRACTION * MARGIN_FRACTION * site.span:
+        # the samples' chord error (half their step) is most of the joint's margin (a small
+        # contact): to the union's triangles instead (chord error MESH_DEFLECTION × the step)
+        dist = MeshDistance(surface_triangles(union, spacing, MESH_DEFLECTION * spacing), side)
+    else:
+        dist = BoundaryDistance(pts, side)
+    return PatchSite(np.asarray(site.contact.points, float), site.normal, dist, da, db)
 
 
 def _kinds(joint_type: str):

@@ -164,6 +164,47 @@ class LoopDistance:
         return d
 
 
+class MeshDistance:
+    """Distance to a closed surface given as small triangles (:func:`boundary.surface_triangles`),
+    exact to the triangles: each point is measured to the ``k`` triangles with the nearest
+    centroids (to the plane where its foot lies inside, else to the nearest edge). Signed (< 0
+    outside) with an inside test, as :class:`BoundaryDistance`.
+
+    Used for the joints whose margin the samples cannot resolve (``pipeline._patch_site``): the
+    4 mm contacts of a Horse-sized assembly have a 0.32 mm margin, against the 1.2 mm error of
+    :class:`BoundaryDistance` at the assembly's spacing. Not for every 3D joint: on the sphere the
+    exact distance let its joints meet V̄, but the design lost its interlocking (and took 175 s
+    instead of 70); the kinematic model does not yet predict single-key designs that well."""
+
+    def __init__(self, triangles: np.ndarray, region=None, k: int = 12):
+        self.region = region
+        tri = np.asarray(triangles, float)
+        self.starts = tri  # (m, 3 edges, 3): edge j runs from vertex j to j + 1
+        self.edges = np.roll(tri, -1, axis=1) - tri
+        self.edges2 = np.maximum(np.einsum("mjk,mjk->mj", self.edges, self.edges), 1e-300)
+        nrm = np.cross(self.edges[:, 0], -self.edges[:, 2])
+        self.normals = nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+        self.inward = np.cross(self.normals[:, None, :], self.edges)  # a foot is inside iff on their + side
+        self.tree = cKDTree(tri.mean(axis=1))
+        self.k = min(k, len(tri))
+
+    def __call__(self, p) -> np.ndarray:
+        p = np.atleast_2d(np.asarray(p, float))
+        _, idx = self.tree.query(p, k=self.k)
+        idx = np.asarray(idx).reshape(len(p), -1)
+        rel = p[:, None, None, :] - self.starts[idx]  # (n, k, 3, 3)
+        h = np.einsum("nkd,nkd->nk", rel[:, :, 0], self.normals[idx])
+        inside = np.all(np.einsum("nkjd,nkjd->nkj", rel, self.inward[idx]) >= 0.0, axis=2)
+        e = self.edges[idx]
+        t = np.clip(np.einsum("nkjd,nkjd->nkj", rel, e) / self.edges2[idx], 0.0, 1.0)
+        off = rel - t[..., None] * e
+        d2 = np.min(np.einsum("nkjd,nkjd->nkj", off, off), axis=2)
+        d = np.sqrt(np.min(np.where(inside, np.minimum(h * h, d2), d2), axis=1))
+        if self.region is not None:
+            d = np.where(self.region.inside(p), d, -d)
+        return d
+
+
 def _unit_rows(f: np.ndarray) -> np.ndarray:
     return f / np.linalg.norm(f, axis=1, keepdims=True)
 

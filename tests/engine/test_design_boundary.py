@@ -59,3 +59,47 @@ def test_curved_edges_are_sampled_finer_than_lines():
     exact = LoopDistance(loops)
     q = np.array([[0.0, 5.0, 0.0], [2.0, 5.0, 1.0]])
     np.testing.assert_allclose(exact(q), [5.0, 5.0 - np.hypot(2.0, 1.0)], atol=2e-3)
+
+
+def _leg():
+    """Two 4 x 4 x 10 boxes stacked (a leg of the Horse-sized case): a 4 mm contact, margin 0.32 mm."""
+    return box(0.0, 0.0, 0.0, 4.0, 4.0, 10.0).wrapped, box(0.0, 0.0, 10.0, 4.0, 4.0, 10.0).wrapped
+
+
+def test_mesh_distance_is_exact_on_planar_faces_where_samples_miss_a_small_contacts_margin():
+    from freecad_cone.design.boundary import surface_boundary, surface_triangles
+    from freecad_cone.design.realize import MeshDistance
+
+    union = fuse(*_leg())
+    spacing = 2.0  # the pipeline's 3D step on a Horse-sized assembly (0.02 of its size)
+    exact = MeshDistance(surface_triangles(union, spacing, 0.05 * spacing))
+    sampled = BoundaryDistance(surface_boundary(union, spacing))
+    rng = np.random.default_rng(3)
+    pts = np.column_stack([rng.uniform(0.05, 3.95, 300), rng.uniform(0.05, 3.95, 300), rng.uniform(8.0, 12.0, 300)])
+    # inside a box: the distance to its nearest face
+    x, y, z = pts.T
+    want = np.min(np.column_stack([x, 4 - x, y, 4 - y, z, 20 - z]), axis=1)
+    np.testing.assert_allclose(exact(pts), want, atol=1e-9)
+    # the samples' chord error is more than the margin: a point 0.5 mm inside looks closer than 0.32 mm
+    assert sampled.err > 0.32
+    p = np.array([[0.5, 2.0, 10.2]])
+    assert abs(exact(p)[0] - 0.5) < 1e-9 and sampled(p)[0] < 0.32
+
+
+def test_patch_sites_take_the_exact_distance_only_where_the_samples_cannot_resolve_the_margin():
+    from freecad_cone.design.pipeline import _patch_site
+    from freecad_cone.design.realize import MeshDistance
+    from freecad_cone.design.sites import find_sites
+    from freecad_cone.motion.structure import from_shapes
+
+    def site_of(a, b):
+        st = from_shapes([("a", a), ("b", b)], ["a"], 1.0)
+        return find_sites(st, ["a", "b"], False).sites[0]
+
+    small = _leg()
+    ps = _patch_site(site_of(*small), fuse(*small), 2.0, *small)
+    assert isinstance(ps.boundary, MeshDistance)
+    # 40 mm contacts (margin 3.2 mm) keep the samples at the same step
+    large = box(0.0, 0.0, 0.0, 40.0, 40.0, 10.0).wrapped, box(0.0, 0.0, 10.0, 40.0, 40.0, 10.0).wrapped
+    ps = _patch_site(site_of(*large), fuse(*large), 2.0, *large)
+    assert isinstance(ps.boundary, BoundaryDistance)
