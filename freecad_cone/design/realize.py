@@ -489,7 +489,7 @@ def _rank(value, info):
 class PatchSite:
     polygon: np.ndarray  # contact polygon (world)
     normal: np.ndarray
-    boundary: BoundaryDistance
+    boundary: BoundaryDistance | MeshDistance  # the exact one for small contacts (pipeline._patch_site)
     depth_a: float
     depth_b: float
 
@@ -543,8 +543,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
             return math.inf, None
         pts, nrm = patch.point(S, T), patch.normal(S, T)
         viol = 0.0
-        d = ps.boundary(pts)
-        viol += float(np.sum(np.clip(margin - d[inner], 0, None) ** 2)) / span ** 2
+        d = ps.boundary(pts[inner])  # the border lies on the contact's edge, where the margin does not apply
+        viol += float(np.sum(np.clip(margin - d, 0, None) ** 2)) / span ** 2
         ee = patch.u if e is None else e
         aim = viol
         if alpha_deg is not None:
