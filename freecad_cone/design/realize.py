@@ -155,9 +155,9 @@ class LoopDistance:
         _, idx = self.tree.query(p, k=self.k)
         idx = np.asarray(idx).reshape(len(p), -1)
         segs = np.hstack([idx, self.prev[idx]])
-        rel = p[:, None, :] - self.a[segs]
-        t = np.clip(np.einsum("ijk,ijk->ij", rel, self.ab[segs]) / self.ab2[segs], 0.0, 1.0)
-        off = rel - t[..., None] * self.ab[segs]
+        rel, ab = p[:, None, :] - self.a[segs], self.ab[segs]
+        t = np.clip(np.einsum("ijk,ijk->ij", rel, ab) / self.ab2[segs], 0.0, 1.0)
+        off = rel - t[..., None] * ab
         d = np.sqrt(np.min(np.einsum("ijk,ijk->ij", off, off), axis=1))
         if self.region is not None:
             d = np.where(self.region.inside(p), d, -d)
