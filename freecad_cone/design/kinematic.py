@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from contextlib import closing
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -236,24 +237,20 @@ class KinematicDesign:
         return out
 
     def solve(self, cases: list[LoadCase], robust_cases: list[LoadCase] | None = None,
-              initial: KinematicResult | None = None, starts: int = 6, seed: int = 0) -> KinematicResult:
+              initial: KinematicResult | None = None, starts: int = 6, seed: int = 0,
+              workers: int = 1) -> KinematicResult:
+        """Multi-start phase 1 (the first start that reaches equilibrium and assemblability wins,
+        else the lowest energy), then phase 2 from it. ``workers`` > 1 solves the next starts in
+        that many forked processes while the earlier ones are judged: the same starts, taken in
+        the same order by the same rule, so the result is the serial one (a relaxed iteration that
+        finds no equilibrium runs all 7 starts, ~1.3 s each on the Horse-sized case)."""
         p1 = None
-        for start in self._starts(initial, starts, seed):
-            r = self._solve(cases, phase=1, initial=start)
-            if self.hessian != "exact" and not r.equilibrium and r.energy < 1e-3:
-                polished = self._solve(cases, phase=1, initial=r, hessian="exact")  # Newton, near the optimum
-                if polished.energy < r.energy:
-                    r = polished
-            if not r.equilibrium and r.energy < POLISH_ENERGY:
-                # the energy alone, from near its optimum: the aperture term's pull (phase 2's job)
-                # kept the 13-part 3D assembly at E ~ 1e-8 through 3000 iterations
-                polished = self._solve(cases, phase=1, initial=r, hessian="exact", aperture_weight=0.0)
-                if polished.energy < r.energy:
-                    r = polished
-            if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
-                p1 = r
-            if p1.equilibrium and p1.assemblable:
-                break
+        with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers)) as results:
+            for r in results:
+                if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
+                    p1 = r
+                if p1.equilibrium and p1.assemblable:
+                    break
         if not p1.equilibrium or robust_cases is None:
             return p1
         p2 = self._solve(robust_cases, phase=2, initial=p1)
@@ -267,6 +264,46 @@ class KinematicDesign:
             return p2b
         p1.notes.append(f"phase 2 failed ({p2.status}); kept the phase-1 cones")
         return p1
+
+    def _phase1(self, cases: list[LoadCase], start: KinematicResult) -> KinematicResult:
+        """Phase 1 from one start, polished where it stopped just short of equilibrium."""
+        r = self._solve(cases, phase=1, initial=start)
+        if self.hessian != "exact" and not r.equilibrium and r.energy < 1e-3:
+            polished = self._solve(cases, phase=1, initial=r, hessian="exact")  # Newton, near the optimum
+            if polished.energy < r.energy:
+                r = polished
+        if not r.equilibrium and r.energy < POLISH_ENERGY:
+            # the energy alone, from near its optimum: the aperture term's pull (phase 2's job)
+            # kept the 13-part 3D assembly at E ~ 1e-8 through 3000 iterations
+            polished = self._solve(cases, phase=1, initial=r, hessian="exact", aperture_weight=0.0)
+            if polished.energy < r.energy:
+                r = polished
+        return r
+
+    def _phase1_results(self, cases: list[LoadCase], starts: list[KinematicResult], workers: int):
+        """Phase 1 from each start, in order; with ``workers`` > 1 up to that many ahead at once in
+        forked processes (IPOPT is deterministic, so each result is the one a serial run gets).
+        The consumer may stop early: the starts still running are then terminated."""
+        if workers <= 1 or len(starts) <= 1:
+            for start in starts:
+                yield self._phase1(cases, start)
+            return
+        import multiprocessing as mp
+
+        global _FORKED
+        _FORKED = (self, cases)
+        pool = mp.get_context("fork").Pool(min(workers, len(starts)))
+        try:
+            pending = [pool.apply_async(_phase1_forked, (st,)) for st in starts[:workers]]
+            for k in range(len(starts)):
+                r = pending.pop(0).get()
+                if k + workers < len(starts):
+                    pending.append(pool.apply_async(_phase1_forked, (starts[k + workers],)))
+                yield r
+        finally:
+            pool.terminate()
+            pool.join()
+            _FORKED = None
 
     def _starts(self, initial: KinematicResult | None, count: int, seed: int):
         """Initial cones for the multi-start (phase 1 is non-convex: λ·f(Ψ) is bilinear)."""
@@ -495,3 +532,11 @@ class KinematicDesign:
             if any(g @ e < sa - tol for g in c.translational_faces()):
                 return False
         return all(c.normal @ directions[c.part_b] >= sa - tol for c, _ in self.report.kept if c.part_b in directions)
+
+
+_FORKED: tuple[KinematicDesign, list[LoadCase]] | None = None  # the design a forked start solves
+
+
+def _phase1_forked(start: KinematicResult) -> KinematicResult:
+    design, cases = _FORKED
+    return design._phase1(cases, start)

@@ -380,7 +380,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             cases = load_cases(system, g, lateral_deg, stages)
             robust = (load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages)
                       if robust_tilt_deg else None)
-        kin = kd.solve(cases, robust, initial=last.kinematic if last else None)
+        kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers)
         history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0
         if not kin.equilibrium:
