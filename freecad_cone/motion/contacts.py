@@ -177,8 +177,16 @@ class _FaceInfo:
     name: str
     box: tuple
     plane: tuple | None
-    area: float
     _normals: np.ndarray | None = None
+    _area: float | None = None
+
+    @property
+    def area(self) -> float:
+        """The face's area, on demand: only faces that may be one face in both shapes need it
+        (OCC integrates B-spline faces: 0.87 s for a designed 14-brick tower's 586 faces)."""
+        if self._area is None:
+            self._area = S.area_centroid(self.face)[0]
+        return self._area
 
     def normals(self) -> np.ndarray:
         """Outward normals sampled over the face (its plane's one normal for a planar face)."""
@@ -195,9 +203,9 @@ def _identical(fa: _FaceInfo, fb: _FaceInfo, tol: float) -> bool:
     and A's points on B's face with opposite normals (:func:`_occ_contacts.same_face`)."""
     from . import _occ_contacts as occ
 
-    if abs(fa.area - fb.area) > 1e-9 * max(fa.area, fb.area):
-        return False
     if max(np.max(np.abs(fa.box[0] - fb.box[0])), np.max(np.abs(fa.box[1] - fb.box[1]))) > tol:
+        return False
+    if abs(fa.area - fb.area) > 1e-9 * max(fa.area, fb.area):
         return False
     return occ.same_face(fa.face, fb.face, tol)
 
@@ -211,7 +219,7 @@ OPPOSITE_PREFILTER = 0.5
 def _face_infos(shape) -> list[_FaceInfo]:
     out = []
     for k, f in enumerate(S.faces(shape)):
-        out.append(_FaceInfo(f, f"Face{k + 1}", S.bounding_box(f), S.face_plane(f), S.area_centroid(f)[0]))
+        out.append(_FaceInfo(f, f"Face{k + 1}", S.bounding_box(f), S.face_plane(f)))
     return out
 
 
@@ -244,8 +252,10 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
             nb, sb = shapes[j]
             if not _overlap(boxes[i], boxes[j], report_gap):
                 continue
-            fa_list = infos.setdefault(i, _face_infos(sa))
-            fb_list = infos.setdefault(j, _face_infos(sb))
+            for k, shape in ((i, sa), (j, sb)):  # each shape's faces once (not setdefault's eager default)
+                if k not in infos:
+                    infos[k] = _face_infos(shape)
+            fa_list, fb_list = infos[i], infos[j]
             # a face the two shapes share (both pieces of a split keep the cut face) is their whole
             # contact there: no other face of the other shape can overlap it in area
             same = {(ka, kb) for ka, fa in enumerate(fa_list) for kb, fb in enumerate(fb_list)

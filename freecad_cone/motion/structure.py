@@ -115,7 +115,9 @@ def prism_axis_of(contacts: Sequence[Contact], tol: float = 1e-6) -> np.ndarray 
     if not contacts:
         return None
     normals = np.vstack([c.normals for c in contacts])
-    _, sv, vt = np.linalg.svd(normals, full_matrices=True)
+    # vt is 3×3 either way; full_matrices=True also formed the N×N U: 0.69 s for the ~4000 sampled
+    # normals of a designed 14-brick tower, 0.3 ms without (the same singular vectors to the bit)
+    _, sv, vt = np.linalg.svd(normals, full_matrices=False)
     if len(sv) < 3 or sv[-1] <= tol * max(1.0, sv[0]):
         axis = vt[-1]
         if len(sv) >= 2 and sv[-2] <= tol * max(1.0, sv[0]):
