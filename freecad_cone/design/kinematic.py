@@ -56,6 +56,10 @@ ENERGY_TOL = 1e-9  # relative energy counted as equilibrium by the kinematic mod
 #: every bench case gives the same design (300 changed the diagonal overhang's). Single-key
 #: designs (L-BFGS phase 1) keep 3000: at 600 the sphere's design lost its interlocking
 PHASE1_MAX_ITER = 600
+#: IPOPT iterations of the robust phase 2 (equilibrium also under the tilted gravities). Where it
+#: succeeds it took 14-1152 iterations on every bench case and engine test; where it cannot, it ran
+#: to 3000 (4.1 s on the 10° bonded tower) before the phase 2 without the tilt took over
+ROBUST_PHASE2_MAX_ITER = 1500
 #: phase 1's tie-break towards blunt joints (× Σ apertures), which phase 2 then maximises
 APERTURE_WEIGHT = 1e-6
 #: a phase-1 optimum short of equilibrium but with a relative energy below this is polished
@@ -253,7 +257,8 @@ class KinematicDesign:
                     break
         if not p1.equilibrium or robust_cases is None:
             return p1
-        p2 = self._solve(robust_cases, phase=2, initial=p1)
+        p2 = self._solve(robust_cases, phase=2, initial=p1,
+                         max_iter=ROBUST_PHASE2_MAX_ITER if robust_cases is not cases else None)
         if p2.equilibrium:  # phase 2: feasible, equilibrium kept
             p2.energy = p1.energy
             return p2
@@ -325,7 +330,8 @@ class KinematicDesign:
             yield KinematicResult(cones, {}, math.inf, False, False, False, "start")
 
     def _solve(self, cases: list[LoadCase], phase: int, initial: KinematicResult | None,
-               hessian: str | None = None, aperture_weight: float = APERTURE_WEIGHT) -> KinematicResult:
+               hessian: str | None = None, aperture_weight: float = APERTURE_WEIGHT,
+               max_iter: int | None = None) -> KinematicResult:
         sysm, nt = self.system, self.nt
         x, x0, lbx, ubx = [], [], [], []
         g_expr, lbg, ubg = [], [], []
@@ -462,7 +468,8 @@ class KinematicDesign:
             f_obj = -aperture_sum
         X = ca.vertcat(*x)
         G = ca.vertcat(*g_expr) if g_expr else ca.SX(0, 1)
-        max_iter = PHASE1_MAX_ITER if phase == 1 and self.hessian == "exact" else 3000
+        if max_iter is None:
+            max_iter = PHASE1_MAX_ITER if phase == 1 and self.hessian == "exact" else 3000
         opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
                 "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-8}
         if (hessian or self.hessian) != "exact":
