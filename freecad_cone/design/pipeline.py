@@ -497,7 +497,8 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
         try:
             res = (split_union(current[a], current[b], mortise_tenon_tool(j.realisation.geometry, union)) if planar
                    else patch_tenon(j.realisation.geometry, current[a], current[b], union))
-            problems = list(check_split(res, current[a], current[b]).problems)
+            axis_mt = j.realisation.geometry.frame.ez if planar else None
+            problems = list(check_split(res, current[a], current[b], prism_axis=axis_mt).problems)
         except (RuntimeError, ValueError) as exc:
             problems = [f"split failed: {exc}"]
         if problems:
@@ -691,7 +692,7 @@ def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSi
         else:
             tool, _ = patch_joint_shell(rz.geometry, _grown_polygon(site, union))
             res = split_union(shape_a, shape_b, tool, union=union)
-        chk = check_split(res, shape_a, shape_b)
+        chk = check_split(res, shape_a, shape_b, prism_axis=rz.geometry.frame.ez if planar else None)
         problems = list(chk.problems)
     except Exception as exc:
         problems = [f"split failed: {_error_text(exc)}"]
@@ -722,7 +723,7 @@ def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str]
 
     try:
         res = (local_planar_split if planar else local_patch_split)(rz.geometry, shape_a, shape_b, union)
-        chk = check_split(res, shape_a, shape_b)
+        chk = check_split(res, shape_a, shape_b, prism_axis=rz.geometry.frame.ez if planar else None)
         if not chk.problems:
             rz.notes.append(f"built locally over the contact (the split by the extended surface failed: "
                             f"{'; '.join(problems)})")

@@ -122,6 +122,33 @@ def common_volume(a, b) -> float:
     return volume(shape) if shape is not None else math.nan
 
 
+def prism_common_volume(a, b, axis, rel_tol: float = 1e-9) -> float | None:
+    """:func:`common_volume` of two right prisms along ``axis`` between the same two planes: the
+    common area of their low caps × the thickness, a 2D Boolean (curve–curve intersections).
+    None when either solid is not such a prism (every face a cap ⊥ ``axis`` or a side ∥ it, one
+    low cap, volume = cap area × thickness to ``rel_tol``): then the 3D Boolean is needed.
+
+    Why: the 3D common intersects the pieces' side faces, and two joint surfaces (B-spline
+    extrusions) that meet tangentially along a line took OCC's surface–surface intersection
+    13.6 s on the 30° bonded tower (the whole solids stage's time but 0.05 s); in 2D, 0.01 s."""
+    from ..motion.structure import all_face_normals, sides_and_caps
+
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    caps = []
+    for s in (a, b):
+        low_caps, low, thickness = prism_cap(s, axis)
+        if len(low_caps) != 1 or thickness <= 0 or not sides_and_caps(all_face_normals([("", s)]), axis):
+            return None
+        if abs(volume(s) - area(low_caps[0]) * thickness) > rel_tol * volume(s):
+            return None
+        caps.append((low_caps[0], low, thickness))
+    (ca, la, ta), (cb, lb, tb) = caps
+    if max(abs(la - lb), abs(ta - tb)) > rel_tol * max(ta, tb):
+        return None
+    shape = boolean(BRepAlgoAPI_Common(), [ca], [cb])
+    return area(shape) * ta if shape is not None else math.nan
+
+
 def _bspline_surface(poles: np.ndarray, uknots, umults, vknots, vmults, udeg: int, vdeg: int) -> Geom_BSplineSurface:
     nu, nv = poles.shape[:2]
     P = TColgp_Array2OfPnt(1, nu, 1, nv)
@@ -755,13 +782,17 @@ def _face_samples(faces, n: int = 9) -> list:
 
 
 def check_split(res: SplitResult, shape_a, shape_b, rel_tol: float = 1e-6, overlap_tol: float = 1e-9,
-                gap_tol: float | None = None) -> SplitCheck:
-    """The issue-6 checks on a split (see module docstring)."""
+                gap_tol: float | None = None, prism_axis=None) -> SplitCheck:
+    """The issue-6 checks on a split (see module docstring). ``prism_axis``: the pieces of a
+    planar design are prisms along it, so their overlap is measured in 2D where they are
+    (:func:`prism_common_volume`)."""
     va0, vb0 = volume(shape_a), volume(shape_b)
     va, vb = volume(res.part_a), volume(res.part_b)
     before = va0 + vb0
     rel = abs(va + vb - before) / before
-    ov = common_volume(res.part_a, res.part_b)
+    ov = None if prism_axis is None else prism_common_volume(res.part_a, res.part_b, prism_axis)
+    if ov is None:
+        ov = common_volume(res.part_a, res.part_b)
     diag = float(np.linalg.norm(np.ptp(bbox_corners(res.union), axis=0)))
     gap_tol = 1e-6 * diag if gap_tol is None else gap_tol
     fa = joint_faces(res.part_a, res.tool, gap_tol, res.part_b)

@@ -71,6 +71,31 @@ def test_prism_split_is_exact_and_keeps_occ_tolerances(kind, params):
     assert three_d.volume_a == pytest.approx(chk.volume_a, rel=1e-9)
 
 
+def test_prism_overlap_is_measured_in_2d_as_the_3d_common_measures_it():
+    """The pieces of a planar split and the same pieces pushed 0.2 mm into each other: their overlap
+    from the caps' 2D common equals OCC's 3D common (and is 0 where they only touch); a solid that
+    is not a prism along the axis gets None (the 3D Boolean then decides)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeWedge
+    from OCP.gp import gp_Trsf, gp_Vec
+
+    A, B = boxes()
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (2.0, 1.5, 2.0), ends="clamped")
+    res = S.split_prism_union(A, B, p)
+    assert S.prism_common_volume(res.part_a, res.part_b, Y) == pytest.approx(0.0, abs=1e-12)
+    chk = S.check_split(res, A, B, prism_axis=Y)
+    assert chk.ok, chk.problems
+    move = gp_Trsf()
+    move.SetTranslation(gp_Vec(0.0, 0.0, -0.2))
+    pushed = BRepBuilderAPI_Transform(res.part_b, move, True).Shape()
+    two_d = S.prism_common_volume(res.part_a, pushed, Y)
+    assert two_d > 0.2 * 4 * T  # at least the flat ends: 0.2 mm × 4 mm × T
+    assert two_d == pytest.approx(S.common_volume(res.part_a, pushed), rel=1e-9)
+    wedge = BRepPrimAPI_MakeWedge(10.0, T, 5.0, 0.0).Shape()  # its top tapers along Y: no prism along Y
+    assert S.prism_common_volume(A, wedge, Y) is None
+    assert S.prism_common_volume(A, B, Y) == pytest.approx(0.0, abs=1e-12)
+
+
 def test_tool_is_turned_where_its_tangent_runs_into_the_part_that_goes_on():
     """A goes on 4 mm beyond the contact's right end, where the profile's end tangent dips into it:
     the straight continuation would end inside A (OCC: "a shell is not closed"), so that end's
