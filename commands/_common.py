@@ -63,6 +63,12 @@ def run_safely(title: str, action) -> bool:
     except Exception as e:
         App.Console.PrintError(f"freecad-cone {title}: internal error: {e}\n{traceback.format_exc()}")
         _dialog("warning", title, f"Internal error: {e}\n(see the report view)")
+    except BaseException as e:  # FreeCAD's FreeCADAbort (Esc on its progress bar) is no Exception
+        from freecad_cone.fc.progress import is_abort
+
+        if not is_abort(e):
+            raise
+        App.Console.PrintWarning(f"freecad-cone {title}: cancelled; the document is unchanged\n")
     return False
 
 

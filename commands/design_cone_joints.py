@@ -41,6 +41,8 @@ class Command(_common.AssemblyCommand):
 
     def design(self, doc, assembly, options: dict):
         from freecad_cone.fc.cone_joints import run_design
+        from freecad_cone.fc.progress import freecad_progress
 
-        d = run_design(doc, assembly.Name, **options)
+        with freecad_progress("Designing cone joints") as step:
+            d = run_design(doc, assembly.Name, progress=step, **options)
         _common.show_result(self.menu, summary(d))

@@ -181,6 +181,19 @@ def _alpha(text: str):
         raise ModelError(f"--alpha must be a number of degrees or 'none', got '{text}'") from None
 
 
+def _progress_lines(err):
+    """design_assembly's progress as lines on stderr, each with the seconds since the start."""
+    import time
+
+    t0 = time.perf_counter()
+
+    def step(message: str) -> None:
+        err.write(f"[{time.perf_counter() - t0:7.1f} s] {message}\n")
+        err.flush()
+
+    return step
+
+
 def cmd_design(args, out) -> int:
     from .design.pipeline import design_assembly
 
@@ -189,7 +202,7 @@ def cmd_design(args, out) -> int:
         model, alpha_deg=args.alpha, joint_type=args.joint_type, sequence=_names(args.sequence, model, "--sequence"),
         lateral_deg=args.lateral, support_free=args.support_free, max_iterations=args.iterations,
         min_radius=args.min_radius, key=(_names(args.key, model, "--key") or [None])[0],
-        mortise_tenon=args.mortise_tenon)
+        mortise_tenon=args.mortise_tenon, progress=_progress_lines(args.err) if args.progress else None)
     d = result.to_dict()
     if args.step_dir:
         from .design.solids import write_step
@@ -346,6 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="smallest bend radius of a 2D joint (tool radius; keep it above a later --clearance)")
     ds.add_argument("--out", metavar="OUT.FCStd", help="save the document with the ConeJoints group here")
     ds.add_argument("--step-dir", metavar="DIR", help="write one STEP file per part here")
+    ds.add_argument("--progress", action="store_true", help="print each step of the design to stderr as it goes")
     ds.add_argument("--json", action="store_true")
     ds.set_defaults(func=cmd_design)
 
@@ -380,6 +394,7 @@ def main(argv=None, out=None, err=None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        args.err = err
         if not getattr(args, "func", None):
             parser.print_help(out)
             return 0 if not argv else EXIT_BAD_INPUT

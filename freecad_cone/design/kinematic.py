@@ -242,15 +242,18 @@ class KinematicDesign:
 
     def solve(self, cases: list[LoadCase], robust_cases: list[LoadCase] | None = None,
               initial: KinematicResult | None = None, starts: int = 6, seed: int = 0,
-              workers: int = 1) -> KinematicResult:
+              workers: int = 1, progress=None) -> KinematicResult:
         """Multi-start phase 1 (the first start that reaches equilibrium and assemblability wins,
         else the lowest energy), then phase 2 from it. ``workers`` > 1 solves the next starts in
         that many forked processes while the earlier ones are judged: the same starts, taken in
         the same order by the same rule, so the result is the serial one (a relaxed iteration that
-        finds no equilibrium runs all 7 starts, ~1.3 s each on the Horse-sized case)."""
+        finds no equilibrium runs all 7 starts, ~1.3 s each on the Horse-sized case).
+        ``progress(k)`` after the k-th start (it may raise to cancel)."""
         p1 = None
         with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers)) as results:
-            for r in results:
+            for k, r in enumerate(results, 1):
+                if progress is not None:
+                    progress(k)
                 if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
                     p1 = r
                 if p1.equilibrium and p1.assemblable:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -283,7 +283,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                     density: float | None = None, max_iterations: int = MAX_ITERATIONS,
                     robust_tilt_deg: float = ROBUST_TILT_DEG, samples_2d: int = SAMPLES_2D,
                     samples_3d: int = SAMPLES_3D, workers: int | None = None,
-                    min_radius: float = 0.0, key: str | None = None, mortise_tenon: bool = False) -> DesignResult:
+                    min_radius: float = 0.0, key: str | None = None, mortise_tenon: bool = False,
+                    progress: Callable[[str], None] | None = None) -> DesignResult:
     """Design cone joints for the assembly (module docstring). Either ``model`` (parts need BREP)
     or ``shapes`` [(name, OCP solid in world coordinates)] with ``grounded`` names.
 
@@ -299,8 +300,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     (MOCCA Fig. 16d; in 3D a block over the patch's rectangle): walls along the joint's u, so
     each part comes out along one direction (assemblability is then judged without α) and the
     motion cones only shrink, so equilibrium and interlocking are kept — checked again on the
-    new solids."""
+    new solids.
+
+    ``progress(message)`` is called at every step (each kinematic start, each joint built, each
+    check of the solids): for a progress bar, and to cancel. Whatever it raises ends the design
+    there (the worker processes are stopped) and reaches the caller."""
     t_start = time.perf_counter()
+    step = progress or _no_progress
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
     kinds = _kinds(joint_type)
@@ -345,6 +351,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         raise ModelError("the parts do not touch: no contact to turn into a joint")
 
     held = _held(structure, key)
+    step("the parts as they are: contacts, equilibrium and assemblability")
     t0 = time.perf_counter()
     force0, assm0, _, goals0 = _verdicts(structure, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
     times["verification"] += time.perf_counter() - t0
@@ -380,7 +387,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             cases = load_cases(system, g, lateral_deg, stages)
             robust = (load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages)
                       if robust_tilt_deg else None)
-        kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers)
+        step(f"iteration {it}: kinematic design")
+        kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers,
+                       progress=lambda k, it=it: step(f"iteration {it}: kinematic design, start {k} done"))
         history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0
         if not kin.equilibrium:
@@ -417,12 +426,15 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             job = (planar, cone, None, _frame(system), direction, alpha_deg, kin.wrenches.get(site.index), opts, None)
             return job, current[a], current[b]
 
-        def finish(cone, bj, current=current, shared_u=shared_u, joints=joints):
+        total = len(kin.cones)
+
+        def finish(cone, bj, current=current, shared_u=shared_u, joints=joints, it=it, total=total):
             a, b = cone.site.part_a, cone.site.part_b
             if not bj.problems:
                 current[a], current[b] = bj.part_a, bj.part_b
                 shared_u.setdefault((a, b), np.asarray(bj.realisation.u, float))
             joints.append(JointDesign(cone.site, cone, bj.realisation, bj.half_angle_deg, bj.axis, bj.problems))
+            step(f"iteration {it}: joint {a}-{b} built ({len(joints)} of {total})")
 
         # batches of sites that share no part, in turn; a site is built from the solids the sites
         # before it (in this order) that share a part with it leave, so it waits only for those
@@ -437,6 +449,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         times["solids"] += wall * share
         joints.sort(key=lambda j: j.site.index)
 
+        step(f"iteration {it}: checking the new solids")
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
         after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
@@ -462,11 +475,16 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                      f"(relative energy {best.energy_after:.3g}; the last had {last.energy_after:.3g})")
         best.iterations = last.iterations
     if mortise_tenon:
+        step("the mortise-and-tenon variant")
         t0 = time.perf_counter()
         best = _mortise_tenon_variant(best, original, seq, structure, dens, axis, g, lateral_deg, support_free, key)
         times["solids"] += time.perf_counter() - t0
     best.time_s = {**times, "total": time.perf_counter() - t_start}
     return best
+
+
+def _no_progress(message: str) -> None:
+    pass
 
 
 def _design_rank(r: DesignResult):
@@ -659,7 +677,8 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site
 
     done, running, inputs = set(), {}, {}
     n = min(workers, len(order))
-    with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as pool:
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork"))
+    try:
         while len(done) < len(order):
             for k in range(len(order)):
                 if len(running) >= n:
@@ -678,7 +697,20 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site
                 built.append(bj)
                 finish(order[k], bj)
                 done.add(k)
+    except BaseException:  # cancelled (progress raised) or failed: the running joints are not waited for
+        _stop_workers(pool)
+        raise
+    pool.shutdown()
     return prep, built
+
+
+def _stop_workers(pool) -> None:
+    pool.shutdown(wait=False, cancel_futures=True)
+    if hasattr(pool, "terminate_workers"):  # Python >= 3.14
+        pool.terminate_workers()
+        return
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
 
 
 def _split(rz: Realisation, shape_a, shape_b, union, planar: bool, site: JointSite):

@@ -414,15 +414,17 @@ def _repoint_grounded(asm, plans, out):
                                      "to": [new.Name]})
 
 
-def run_design(doc, assembly_name: str | None = None, **options) -> dict:
+def run_design(doc, assembly_name: str | None = None, progress=None, **options) -> dict:
     """Design the cone joints of an assembly (:func:`freecad_cone.design.pipeline.design_assembly`)
-    and write them into the document. Returns the design's summary with the write's under "written"."""
+    and write them into the document. Returns the design's summary with the write's under "written".
+    ``progress(message)``: called at each step of the design (:mod:`freecad_cone.fc.progress`); what
+    it raises cancels the design before anything is written."""
     from ..design.pipeline import design_assembly
     from .reader import read_assembly
 
     asm = find_assembly(doc, assembly_name)
     model = read_assembly(doc, asm.Name, with_brep=True)
-    result = design_assembly(model, **options)
+    result = design_assembly(model, progress=progress, **options)
     written = write_cone_joints(doc, asm, result)
     d = dict(result.to_dict())
     d["written"] = written

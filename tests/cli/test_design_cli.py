@@ -23,10 +23,15 @@ def leaning(tmp_path_factory):
 
 def test_design_json_and_step(leaning, tmp_path):
     step = tmp_path / "step"
-    r = subprocess.run([BIN, "design", str(leaning), "--json", "--step-dir", str(step)],
+    r = subprocess.run([BIN, "design", str(leaning), "--json", "--step-dir", str(step), "--progress"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    d = json.loads(r.stdout)
+    d = json.loads(r.stdout)  # the progress goes to stderr, one timed line per step
+    lines = r.stderr.strip().splitlines()
+    assert lines[0].endswith("] the parts as they are: contacts, equilibrium and assemblability"), lines
+    assert sum(" built (" in ln for ln in lines) == 2 and lines[-1].endswith("checking the new solids")
+    times = [float(ln[1:ln.index(" s]")]) for ln in lines]
+    assert times == sorted(times)
     assert d["equilibrium_before"] is False and d["equilibrium_after"] is True
     assert d["assemblable_after"] is True
     assert len(d["joints"]) == 2

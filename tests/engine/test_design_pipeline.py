@@ -536,3 +536,41 @@ def test_a_post_with_a_deeper_beam_is_designed_as_3d_patches():
     assert not r.planar
     assert all(j.realisation.kind.startswith("patch") for j in r.joints)
     assert len(r.joints) == 3 and sum(not j.split_problems for j in r.joints) >= 2, r.summary()
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_progress_reports_every_step_in_order():
+    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
+    seen = []
+    r = design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=seen.append)
+    assert r.equilibrium_after and r.iterations == 1
+    assert seen[0] == "the parts as they are: contacts, equilibrium and assemblability"
+    built = [m for m in seen if " built (" in m]
+    assert [m.split(" built ")[1] for m in built] == ["(1 of 2)", "(2 of 2)"]
+    order = [seen.index(m) for m in ("iteration 1: kinematic design", "iteration 1: kinematic design, start 1 done",
+                                     built[0], built[1], "iteration 1: checking the new solids")]
+    assert order == sorted(order)
+
+
+@pytest.mark.parametrize("at", ["kinematic design, start 1 done", "built (1 of 2)"])
+def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at):
+    """A progress callback that raises (a GUI's Esc) ends the design there, in the kinematic
+    multi-start's processes or the joints' ones, and no worker process is left running."""
+    import multiprocessing as mp
+    import time
+
+    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
+
+    def cancel(message):
+        if message.endswith(at):
+            raise _Stop(message)
+
+    with pytest.raises(_Stop, match=at.replace("(", r"\(").replace(")", r"\)")):
+        design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=cancel, workers=2)
+    deadline = time.monotonic() + 5.0
+    while mp.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not mp.active_children()

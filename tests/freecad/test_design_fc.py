@@ -89,3 +89,46 @@ def test_run_design_writes_a_3d_z_type_patch_joint():
         assert len(doc.Objects) == count
     finally:
         App.closeDocument(doc.Name)
+
+
+class EscAfter:
+    """FreeCAD's progress indicator as a user who presses Esc before the ``n``-th step."""
+
+    def __init__(self, n: int):
+        self.n, self.steps, self.stopped = n, 0, False
+
+    def start(self, text, total):
+        self.text = text
+
+    def next(self, can_abort=False):
+        self.steps += 1
+        if can_abort and self.steps == self.n:
+            raise App.Base.FreeCADAbort("aborted by the user")
+
+    def stop(self):
+        self.stopped = True
+
+
+def test_a_design_cancelled_from_the_progress_bar_leaves_the_document_as_it_was():
+    """Esc at the first joint built (step 4: the parts as they are, the kinematic design, its
+    first start, the joint): FreeCADAbort reaches the caller, the bar is stopped, and the
+    document has the same objects, placements and undo steps as before."""
+    import pytest
+
+    from freecad_cone.fc.progress import freecad_progress, is_abort
+
+    doc = samples.leaning_pair_document("design_cancel_fc")
+    try:
+        names = sorted(o.Name for o in doc.Objects)
+        undo = list(doc.UndoNames)
+        placed = {o.Name: o.Placement for o in doc.Objects if hasattr(o, "Placement")}
+        esc = EscAfter(4)
+        with pytest.raises(App.Base.FreeCADAbort) as caught:
+            with freecad_progress("Designing cone joints", indicator=esc) as step:
+                cone_joints.run_design(doc, "Assembly", alpha_deg=5.0, progress=step)
+        assert is_abort(caught.value) and esc.stopped and esc.steps == 4
+        assert sorted(o.Name for o in doc.Objects) == names and list(doc.UndoNames) == undo
+        assert all(doc.getObject(n).Placement.isSame(p, 1e-12) for n, p in placed.items())
+        assert not any(o.Label.startswith("ConeJoints") for o in doc.Objects)
+    finally:
+        App.closeDocument(doc.Name)

@@ -209,3 +209,49 @@ def test_design_panel_cancel_leaves_the_document_unchanged():
         assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
     finally:
         App.closeDocument(doc.Name)
+
+
+def test_esc_on_the_progress_bar_cancels_the_design_and_leaves_the_document_unchanged():
+    """Cone_Design shows its steps on FreeCAD's progress bar; a user who presses Esc there (here:
+    an indicator whose next step raises FreeCADAbort, as FreeCAD's does then) gets a warning, and
+    the document keeps its objects and undo steps."""
+    from freecad_cone.fc import samples
+
+    class EscAtFirstJoint:
+        instances = []
+
+        def __init__(self):
+            self.steps, self.stopped = 0, False
+            EscAtFirstJoint.instances.append(self)
+
+        def start(self, text, total):
+            self.text = text
+
+        def next(self, can_abort=False):
+            self.steps += 1
+            if can_abort and self.steps == 4:
+                raise App.Base.FreeCADAbort("aborted by the user")
+
+        def stop(self):
+            self.stopped = True
+
+    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
+    doc = samples.leaning_pair_document("design_esc")
+    real = App.Base.ProgressIndicator
+    try:
+        doc.recompute()
+        App.setActiveDocument(doc.Name)
+        before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
+        Gui.runCommand("Cone_Design")
+        QtWidgets.QApplication.processEvents()
+        panel = _design_panel()
+        App.Base.ProgressIndicator = EscAtFirstJoint
+        panel.accept()
+        QtWidgets.QApplication.processEvents()
+        (bar,) = EscAtFirstJoint.instances
+        assert bar.text == "Designing cone joints" and bar.steps == 4 and bar.stopped
+        assert "Design cone joints: cancelled; the document is unchanged" in _report_text()
+        assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
+    finally:
+        App.Base.ProgressIndicator = real
+        App.closeDocument(doc.Name)
