@@ -388,7 +388,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             robust = (load_cases(system, g, (lateral_deg or 0.0) + robust_tilt_deg, stages)
                       if robust_tilt_deg else None)
         step(f"iteration {it}: kinematic design")
-        kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers,
+        # the starts ahead in parallel only in the relaxed iterations, where they mostly all run: in
+        # the first, start 1 or 2 mostly wins, and a speculative start beside it slows it (these
+        # 2 vCPUs share a core: the sphere's 16.7 s winning start took ~22 s so)
+        kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers if last else 1,
                        progress=lambda k, it=it: step(f"iteration {it}: kinematic design, start {k} done"))
         history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0

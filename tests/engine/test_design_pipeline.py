@@ -80,6 +80,41 @@ def test_kinematic_energy_agrees_with_an_independent_nnls():
     assert kd2.solve(load_cases(system, (0, 0, -1), None, None)).equilibrium
 
 
+def test_parallel_multistart_gives_the_serial_result_and_stops_its_workers_on_cancel():
+    """Nearly flat cones cannot hold the stack, so every one of the 6 starts runs: solved two at a
+    time in forked processes they give the serial run's cones to the bit, and a progress callback
+    that raises at the second start ends the solve with no worker left."""
+    import multiprocessing as mp
+    import time
+
+    st = from_polygons(leaning_stack_polygons(3, 0.45, 10.0), grounded=["c0"], depth=5.0)
+    system = StaticSystem(st, planar=True)
+    rep = find_sites(st, st.names, planar=True)
+    cases = load_cases(system, (0, 0, -1), None, None)
+
+    def design():
+        return KinematicDesign(system, None, rep, st.names, ALPHA, min_aperture_deg=170.0, min_rotation_fraction=0.999)
+
+    seen = []
+    serial = design().solve(cases, progress=seen.append)
+    parallel = design().solve(cases, workers=2)
+    assert seen == list(range(1, 7)) and not serial.equilibrium
+    assert parallel.energy == serial.energy
+    for a, b in zip(serial.cones, parallel.cones):
+        assert all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("beta_lo", "beta_hi", "theta_lo", "theta_hi"))
+
+    def cancel(k):
+        if k == 2:
+            raise _Stop(k)
+
+    with pytest.raises(_Stop):
+        design().solve(cases, workers=2, progress=cancel)
+    deadline = time.monotonic() + 5.0
+    while mp.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not mp.active_children()
+
+
 def test_required_cones_respect_assemblability():
     st = from_polygons(leaning_stack_polygons(3, 0.45, 10.0), grounded=["c0"], depth=5.0)
     system = StaticSystem(st, planar=True)
@@ -558,7 +593,8 @@ def test_progress_reports_every_step_in_order():
 @pytest.mark.parametrize("at", ["kinematic design, start 1 done", "built (1 of 2)"])
 def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at):
     """A progress callback that raises (a GUI's Esc) ends the design there, in the kinematic
-    multi-start's processes or the joints' ones, and no worker process is left running."""
+    design or while the joints' processes build them, and no worker process is left running
+    (the kinematic starts' processes: the test above)."""
     import multiprocessing as mp
     import time
 
