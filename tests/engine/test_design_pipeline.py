@@ -20,6 +20,21 @@ from freecad_cone.motion.structure import from_polygons
 ALPHA = 5.0
 
 
+class _Stop(Exception):
+    pass
+
+
+def _no_workers_left(seconds: float = 5.0) -> bool:
+    """No child process of ours still runs (terminated ones get a moment to be reaped)."""
+    import multiprocessing as mp
+    import time
+
+    deadline = time.monotonic() + seconds
+    while mp.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return not mp.active_children()
+
+
 @pytest.fixture(scope="module")
 def leaning_pair():
     shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
@@ -84,9 +99,6 @@ def test_parallel_multistart_gives_the_serial_result_and_stops_its_workers_on_ca
     """Nearly flat cones cannot hold the stack, so every one of the 6 starts runs: solved two at a
     time in forked processes they give the serial run's cones to the bit, and a progress callback
     that raises at the second start ends the solve with no worker left."""
-    import multiprocessing as mp
-    import time
-
     st = from_polygons(leaning_stack_polygons(3, 0.45, 10.0), grounded=["c0"], depth=5.0)
     system = StaticSystem(st, planar=True)
     rep = find_sites(st, st.names, planar=True)
@@ -109,10 +121,7 @@ def test_parallel_multistart_gives_the_serial_result_and_stops_its_workers_on_ca
 
     with pytest.raises(_Stop):
         design().solve(cases, workers=2, progress=cancel)
-    deadline = time.monotonic() + 5.0
-    while mp.active_children() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not mp.active_children()
+    assert _no_workers_left()
 
 
 def test_required_cones_respect_assemblability():
@@ -573,10 +582,6 @@ def test_a_post_with_a_deeper_beam_is_designed_as_3d_patches():
     assert len(r.joints) == 3 and sum(not j.split_problems for j in r.joints) >= 2, r.summary()
 
 
-class _Stop(Exception):
-    pass
-
-
 def test_progress_reports_every_step_in_order():
     shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
     seen = []
@@ -595,9 +600,6 @@ def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at):
     """A progress callback that raises (a GUI's Esc) ends the design there, in the kinematic
     design or while the joints' processes build them, and no worker process is left running
     (the kinematic starts' processes: the test above)."""
-    import multiprocessing as mp
-    import time
-
     shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
 
     def cancel(message):
@@ -606,7 +608,4 @@ def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at):
 
     with pytest.raises(_Stop, match=at.replace("(", r"\(").replace(")", r"\)")):
         design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=cancel, workers=2)
-    deadline = time.monotonic() + 5.0
-    while mp.active_children() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not mp.active_children()
+    assert _no_workers_left()
