@@ -166,8 +166,8 @@ def _world_shapes(model: Assembly) -> list[tuple[str, object]]:
     return out
 
 
-def _structure_of(shapes: dict[str, object], names: list[str], grounded, density, planar_axis):
-    st = from_shapes([(n, shapes[n]) for n in names], grounded, density)
+def _structure_of(shapes: dict[str, object], names: list[str], grounded, density, planar_axis, workers: int = 1):
+    st = from_shapes([(n, shapes[n]) for n in names], grounded, density, workers=workers)
     if planar_axis is not None and st.prism_axis is None:
         st = replace(st, prism_axis=planar_axis)
     return st
@@ -325,7 +325,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     else:
         raise TypeError("design_assembly needs a model or shapes")
     # OCC's volumes and centroids throughout (FreeCAD's Shape.Volume is ~1e-4 off on B-spline faces)
-    structure = from_shapes(named, grounded, dens)
+    structure = from_shapes(named, grounded, dens, workers=workers)
     original = dict(named)
     names = [n for n, _ in named]
     seq = list(sequence) if sequence is not None else [n for n in names if n in set(grounded)] + \
@@ -455,7 +455,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         step(f"iteration {it}: checking the new solids")
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
-        after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
+        after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None, workers)
         force1, assm1, dis1, goals1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
         times["verification"] += time.perf_counter() - t0
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,

@@ -224,17 +224,18 @@ def _face_infos(shape) -> list[_FaceInfo]:
 
 
 def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None, rel_tol: float = REL_TOL,
-                  angle_tol_deg: float = ANGLE_TOL_DEG, samples: int = 200, min_area: float | None = None
-                  ) -> ContactReport:
+                  angle_tol_deg: float = ANGLE_TOL_DEG, samples: int = 200, min_area: float | None = None,
+                  workers: int = 1) -> ContactReport:
     """Contacts between every pair of ``(name, shape)`` (OCP shapes in world coordinates).
 
     Planar face pairs: opposite normals within ``angle_tol_deg``, plane distance within ``tol``,
     common region (a fuzzy Boolean common of the faces) larger than ``min_area``. Pairs with a
     curved face: points sampled on A's face that lie on B's face within ``tol`` with opposite
     normals; about ``samples`` of them are kept (Theorem 3.2).
-    """
-    from . import _occ_contacts as occ
 
+    ``workers`` > 1: the pairs in that many forked processes (each pair's contacts depend on that
+    pair alone, and they are gathered in pair order, so the report is the serial one).
+    """
     if not shapes:
         return ContactReport()
     boxes = [S.bounding_box(s) for _, s in shapes]
@@ -245,47 +246,89 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
     min_area = (10 * tol) ** 2 if min_area is None else min_area
     report_gap = max(REPORT_REL_GAP * diag, 10 * tol)
     rep = ContactReport(tolerance=tol, length_scale=diag)
-    infos: dict[int, list[_FaceInfo]] = {}
-    cos_tol = math.cos(math.radians(angle_tol_deg))
-    for i, (na, sa) in enumerate(shapes):
-        for j in range(i + 1, len(shapes)):
-            nb, sb = shapes[j]
-            if not _overlap(boxes[i], boxes[j], report_gap):
-                continue
-            for k, shape in ((i, sa), (j, sb)):  # each shape's faces once (not setdefault's eager default)
-                if k not in infos:
-                    infos[k] = _face_infos(shape)
-            fa_list, fb_list = infos[i], infos[j]
-            # a face the two shapes share (both pieces of a split keep the cut face) is their whole
-            # contact there: no other face of the other shape can overlap it in area
-            same = {(ka, kb) for ka, fa in enumerate(fa_list) for kb, fb in enumerate(fb_list)
-                    if fa.face.IsSame(fb.face) or _identical(fa, fb, tol)}
-            taken_a, taken_b = {ka for ka, _ in same}, {kb for _, kb in same}
-            for ka, fa in enumerate(fa_list):
-                for kb, fb in enumerate(fb_list):
-                    if not _overlap(fa.box, fb.box, report_gap):
-                        continue
-                    if fa.plane is not None and fb.plane is not None:
-                        if fa.plane[1] @ fb.plane[1] > -cos_tol:
-                            continue
-                        res = occ.planar_contact(fa, fb, tol, report_gap, min_area)
-                    else:
-                        shared = (ka, kb) in same
-                        if not shared and (ka in taken_a or kb in taken_b):
-                            continue
-                        if not _overlap(fa.box, fb.box, tol):
-                            continue
-                        if not shared and -np.min(fa.normals() @ fb.normals().T) < OPPOSITE_PREFILTER:
-                            continue
-                        res = occ.curved_contact(fa, fb, tol, cos_tol, samples, min_area, diag, shared)
-                    if res is None:
-                        continue
-                    if isinstance(res, str):
-                        rep.skipped.append(SkippedContact(na, nb, fa.name, fb.name, res))
-                    else:
-                        pts, nrm, area, centroid, kind = res
-                        rep.contacts.append(Contact(na, nb, pts, nrm, area, centroid, kind, fa.name, fb.name))
+    pairs = [(i, j) for i in range(len(shapes)) for j in range(i + 1, len(shapes))
+             if _overlap(boxes[i], boxes[j], report_gap)]
+    finder = _PairContacts(shapes, tol, math.cos(math.radians(angle_tol_deg)), samples, min_area, diag, report_gap)
+    if workers > 1 and len(pairs) > 1:
+        import multiprocessing as mp
+
+        global _FORKED
+        _FORKED = finder
+        try:
+            with mp.get_context("fork").Pool(min(workers, len(pairs))) as pool:
+                found = pool.map(_pair_contacts_forked, pairs, chunksize=1)
+        finally:
+            _FORKED = None
+    else:
+        found = [finder(i, j) for i, j in pairs]
+    for contacts, skipped in found:
+        rep.contacts.extend(contacts)
+        rep.skipped.extend(skipped)
     return rep
+
+
+class _PairContacts:
+    """The contacts of one pair of shapes (``finder(i, j)`` → (contacts, skipped)), each shape's
+    face list made once."""
+
+    def __init__(self, shapes, tol, cos_tol, samples, min_area, diag, report_gap):
+        self.shapes, self.tol, self.cos_tol, self.samples = shapes, tol, cos_tol, samples
+        self.min_area, self.diag, self.report_gap = min_area, diag, report_gap
+        self.infos: dict[int, list[_FaceInfo]] = {}
+
+    def faces(self, k: int) -> list[_FaceInfo]:
+        if k not in self.infos:
+            self.infos[k] = _face_infos(self.shapes[k][1])
+        return self.infos[k]
+
+    def __call__(self, i: int, j: int):
+        from . import _occ_contacts as occ
+
+        (na, _), (nb, _) = self.shapes[i], self.shapes[j]
+        tol, gap = self.tol, self.report_gap
+        fa_list, fb_list = self.faces(i), self.faces(j)
+        contacts, skipped = [], []
+        # a face the two shapes share (both pieces of a split keep the cut face) is their whole
+        # contact there: no other face of the other shape can overlap it in area
+        same = {(ka, kb) for ka, fa in enumerate(fa_list) for kb, fb in enumerate(fb_list)
+                if fa.face.IsSame(fb.face) or _identical(fa, fb, tol)}
+        taken_a, taken_b = {ka for ka, _ in same}, {kb for _, kb in same}
+        for ka, fa in enumerate(fa_list):
+            for kb, fb in enumerate(fb_list):
+                if not _overlap(fa.box, fb.box, gap):
+                    continue
+                if fa.plane is not None and fb.plane is not None:
+                    if fa.plane[1] @ fb.plane[1] > -self.cos_tol:
+                        continue
+                    res = occ.planar_contact(fa, fb, tol, gap, self.min_area)
+                else:
+                    shared = (ka, kb) in same
+                    if not shared and (ka in taken_a or kb in taken_b):
+                        continue
+                    if not _overlap(fa.box, fb.box, tol):
+                        continue
+                    if not shared and -np.min(fa.normals() @ fb.normals().T) < OPPOSITE_PREFILTER:
+                        continue
+                    res = occ.curved_contact(fa, fb, tol, self.cos_tol, self.samples, self.min_area, self.diag,
+                                             shared)
+                if res is None:
+                    continue
+                if isinstance(res, str):
+                    skipped.append(SkippedContact(na, nb, fa.name, fb.name, res))
+                else:
+                    pts, nrm, area, centroid, kind = res
+                    contacts.append(Contact(na, nb, pts, nrm, area, centroid, kind, fa.name, fb.name))
+        return contacts, skipped
+
+
+_FORKED: _PairContacts | None = None  # the finder a forked worker runs
+
+
+def _pair_contacts_forked(pair):
+    from .. import occ
+
+    occ.PARALLEL = False  # OCC's thread pool does not survive the fork (see occ.PARALLEL)
+    return _FORKED(*pair)
 
 
 def hull_polygon(points, normal) -> np.ndarray:

@@ -168,3 +168,23 @@ def test_a_face_two_breps_do_not_share_is_found_as_one_contact():
     assert shared.contacts[0].area == pytest.approx(3.0 * prof.length(), rel=1e-4)  # sampled quadrature
     assert key(apart) == key(shared)
     assert np.allclose(apart.contacts[0].points, shared.contacts[0].points, atol=1e-12)
+
+
+def test_contacts_found_in_forked_workers_are_the_serial_ones():
+    """A box split by a B-spline n-type joint (a curved contact between the pieces) beside a third
+    box: with two worker processes the report has the same contacts, points and normals to the
+    bit, in the same order."""
+    from freecad_cone.design import solids as DS
+    from freecad_cone.design.profiles import PlanarProfile
+
+    x, y, z = np.eye(3)
+    a, b = DS.box((0, 0, -4), (10, 3, 4)), DS.box((0, 0, 0), (10, 3, 5))
+    res = DS.split_prism_union(a, b, PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], z, y, "n", (2.0, 1.5, 2.0),
+                                                                ends="clamped"))
+    shapes = [("a", res.part_a), ("b", res.part_b), ("c", DS.box((10, 0, -4), (4, 3, 9)))]
+    serial, forked = find_contacts(shapes), find_contacts(shapes, workers=2)
+    assert len(serial.contacts) == 3 and sum(c.kind != "planar" for c in serial.contacts) == 1
+    assert [(c.part_a, c.part_b, c.kind, c.face_a, c.face_b) for c in forked.contacts] == \
+        [(c.part_a, c.part_b, c.kind, c.face_a, c.face_b) for c in serial.contacts]
+    for s, f in zip(serial.contacts, forked.contacts):
+        assert np.array_equal(s.points, f.points) and np.array_equal(s.normals, f.normals) and s.area == f.area
