@@ -389,8 +389,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                       if robust_tilt_deg else None)
         step(f"iteration {it}: kinematic design")
         # the starts ahead in parallel only in the relaxed iterations, where they mostly all run: in
-        # the first, start 1 or 2 mostly wins, and a speculative start beside it slows it (these
-        # 2 vCPUs share a core: the sphere's 16.7 s winning start took ~22 s so)
+        # the first a start mostly wins, and in a forked process IPOPT's BLAS has one thread (the
+        # sphere's winning L-BFGS start: 18.2 s in this process, 36.3 s in a child)
         kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers if last else 1,
                        progress=lambda k, it=it: step(f"iteration {it}: kinematic design, start {k} done"))
         history.append(kin.energy)
@@ -708,11 +708,12 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site
 
 
 def _stop_workers(pool) -> None:
-    pool.shutdown(wait=False, cancel_futures=True)
     if hasattr(pool, "terminate_workers"):  # Python >= 3.14
         pool.terminate_workers()
         return
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
         proc.terminate()
 
 

@@ -10,7 +10,7 @@ from scipy.optimize import nnls
 
 from freecad_cone.design import samples as DS
 from freecad_cone.design.kinematic import KinematicDesign, load_cases
-from freecad_cone.design.pipeline import design_assembly
+from freecad_cone.design.pipeline import _build_remote, design_assembly
 from freecad_cone.design.sites import find_sites
 from freecad_cone.design.solids import common_volume, is_valid, volume
 from freecad_cone.motion.equilibrium import StaticSystem
@@ -595,17 +595,36 @@ def test_progress_reports_every_step_in_order():
     assert order == sorted(order)
 
 
+def _slow_on_the_right(args):
+    """The joints' worker body, a minute longer for part rc1's joint (module level: it is pickled)."""
+    import time
+
+    if args[0][1].site.part_b == "rc1":
+        time.sleep(60.0)
+    return _build_remote(args)
+
+
 @pytest.mark.parametrize("at", ["kinematic design, start 1 done", "built (1 of 2)"])
-def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at):
+def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at, monkeypatch):
     """A progress callback that raises (a GUI's Esc) ends the design there, in the kinematic
-    design or while the joints' processes build them, and no worker process is left running
-    (the kinematic starts' processes: the test above)."""
-    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
+    design or while the joints' processes build them, and the process still building the other
+    joint (two separate leaning pairs: their joints are independent) is terminated, not waited
+    for: that joint's build is made to take a minute. (The kinematic starts' processes: above.)"""
+    import time
+
+    from freecad_cone.design import pipeline
+
+    left = prisms_from_polygons(leaning_stack_polygons(1, 0.6, 10.0), 5.0)
+    right = prisms_from_polygons({f"r{n}": [(x + 100.0, y) for x, y in poly]
+                                  for n, poly in leaning_stack_polygons(1, 0.6, 10.0).items()}, 5.0)
+    monkeypatch.setattr(pipeline, "_build_remote", _slow_on_the_right)
 
     def cancel(message):
         if message.endswith(at):
             raise _Stop(message)
 
+    t0 = time.monotonic()
     with pytest.raises(_Stop, match=at.replace("(", r"\(").replace(")", r"\)")):
-        design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=cancel, workers=2)
+        design_assembly(shapes=left + right, grounded=["c0", "rc0"], alpha_deg=ALPHA, progress=cancel, workers=2)
     assert _no_workers_left()
+    assert time.monotonic() - t0 < 30.0
