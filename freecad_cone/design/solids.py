@@ -130,7 +130,7 @@ def prism_common_volume(a, b, axis, rel_tol: float = 1e-9) -> float | None:
 
     Why: the 3D common intersects the pieces' side faces, and two joint surfaces (B-spline
     extrusions) that meet tangentially along a line took OCC's surface–surface intersection
-    13.6 s on the 30° bonded tower (the whole solids stage's time but 0.05 s); in 2D, 0.01 s."""
+    13.6 s on the 30° bonded tower (all but 0.05 s of its solids stage); in 2D, 0.01 s."""
     from ..motion.structure import all_face_normals, sides_and_caps
 
     axis = np.asarray(axis, float) / np.linalg.norm(axis)
@@ -139,7 +139,8 @@ def prism_common_volume(a, b, axis, rel_tol: float = 1e-9) -> float | None:
         low_caps, low, thickness = prism_cap(s, axis)
         if len(low_caps) != 1 or thickness <= 0 or not sides_and_caps(all_face_normals([("", s)]), axis):
             return None
-        if abs(volume(s) - area(low_caps[0]) * thickness) > rel_tol * volume(s):
+        vol = volume(s)
+        if abs(vol - area(low_caps[0]) * thickness) > rel_tol * vol:
             return None
         caps.append((low_caps[0], low, thickness))
     (ca, la, ta), (cb, lb, tb) = caps
