@@ -18,11 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.optimize import lsq_linear, nnls
 
 from ._qp import QP
 
 SAMPLES_2D = 50
 SAMPLES_3D = 200
+#: KKT tolerance of the least-distance program's NNLS (unit rows): Eᵀr ≤ this on every column
+LDP_KKT_TOL = 1e-9
 
 
 def generalized_normals(points, normals, ref=(0.0, 0.0, 0.0), scale: float = 1.0) -> np.ndarray:
@@ -159,20 +162,24 @@ def largest_circular_cone(normals) -> CircularCone:
 
     Method: K(d, α) lies in the half-space n̂·t ≥ 0 iff n̂·d ≥ sin α (|d| = |n̂| = 1), so
     sin α* = max_{|d|=1} min_k n̂_k·d, a small SOCP. Its objective is homogeneous, so for α* > 0
-    it is the QP  min ‖x‖² s.t. N x ≥ 1  (3 variables, one row per normal; osqp): with x* its
-    solution, sin α* = 1/‖x*‖ and the axis is x*/‖x*‖ (scaling any feasible (d, s) by 1/s gives a
-    feasible x of norm 1/s, and back). Equivalently ‖x*‖⁻¹ is the distance from the origin to
-    the convex hull of the normals. An infeasible QP means α* ≤ 0: at most a lower-dimensional
-    set of directions (e.g. the single direction of a mortise and tenon) or none is left.
+    it is the least-distance program  min ‖x‖ s.t. N x ≥ 1  (3 variables, one row per normal):
+    with x* its solution, sin α* = 1/‖x*‖ and the axis is x*/‖x*‖ (scaling any feasible (d, s) by
+    1/s gives a feasible x of norm 1/s, and back). Equivalently ‖x*‖⁻¹ is the distance from the
+    origin to the convex hull of the normals. No feasible x means α* ≤ 0: at most a
+    lower-dimensional set of directions (e.g. the single direction of a mortise and tenon) or
+    none is left.
+
+    Solved exactly by Lawson & Hanson's reduction of the LDP to NNLS (:func:`_least_distance`).
+    It was an osqp QP: on 200 sampled normals of a steep 3D joint osqp needed up to 139 000 ADMM
+    iterations (220 ms) at the 1e-10 tolerances, where NNLS takes ~0.06 ms and gives the same
+    axis to 1e-15.
     """
     n = _unique_rows(_unit_rows(np.atleast_2d(np.asarray(normals, float)).reshape(-1, np.shape(normals)[-1])))
     if len(n) == 0:
         return CircularCone(None, 180.0, True)
     if n.shape[1] == 2:
         n = np.column_stack([n, np.zeros(len(n))])
-    k = len(n)
-    res = QP(sp.eye(3, format="csc"), np.zeros(3), sp.csc_matrix(n), np.ones(k), np.full(k, np.inf)).solve()
-    x = res.x if res.solved else _min_norm_polish(n, res.x)
+    x = _least_distance(n)
     if x is not None and np.all(np.isfinite(x)) and 0 < np.linalg.norm(x) < 1e8:
         axis = x / np.linalg.norm(x)
         s = float(np.min(n @ axis))  # the exact max-min value along this axis
@@ -181,19 +188,28 @@ def largest_circular_cone(normals) -> CircularCone:
     return CircularCone(None, 0.0, _has_nonzero_direction(n))
 
 
-def _min_norm_polish(n: np.ndarray, x0) -> np.ndarray | None:
-    """min ‖x‖² s.t. n x ≥ 1 by SLSQP from osqp's last iterate, when osqp stopped at its iteration
-    limit: that happens on dense samples of a smooth joint (hundreds of nearly active rows, e.g. a
-    3D z-type patch). Any axis gives a valid (smaller) cone, so this only sharpens the answer."""
-    from scipy.optimize import minimize
+def _least_distance(n: np.ndarray) -> np.ndarray | None:
+    """min ‖x‖ s.t. n x ≥ 1, or None when no x is feasible (Lawson & Hanson, *Solving Least
+    Squares Problems*, Ch. 23, algorithm LDP): with u ≥ 0 the NNLS solution of
+    min ‖E u − f‖, E = [nᵀ; 1ᵀ], f = (0, …, 0, 1), and r = E u − f, x = −r[:d] / r[d];
+    r = 0 means the constraints are incompatible.
 
-    if x0 is None or not np.all(np.isfinite(x0)):
+    scipy's nnls (its 1.15+ rewrite; scipy issue #25389) can stop at a point that is not optimal:
+    on 4 of 300 rings of normals its answer broke the KKT conditions (Eᵀ(f − E u) ≤ 0), and
+    the x it gave violated the constraints. So its answer is checked, and where the test fails
+    the problem is solved again by the bounded-variable least squares of ``lsq_linear`` (BVLS,
+    exact on all 300, ~8× slower)."""
+    k, d = n.shape
+    e = np.vstack([n.T, np.ones((1, k))])
+    f = np.zeros(d + 1)
+    f[d] = 1.0
+    u, _ = nnls(e, f)
+    if np.max(e.T @ (f - e @ u)) > LDP_KKT_TOL:
+        u = lsq_linear(e, f, bounds=(0.0, np.inf), method="bvls", tol=1e-14).x
+    r = e @ u - f
+    if not np.linalg.norm(r) > 1e-12 or not r[d] < 0:
         return None
-    r = minimize(lambda x: x @ x, x0, jac=lambda x: 2 * x, method="SLSQP",
-                 constraints=[{"type": "ineq", "fun": lambda x: n @ x - 1.0, "jac": lambda x: n}],
-                 options={"maxiter": 500, "ftol": 1e-14})
-    cands = [x for x in (r.x, x0) if np.all(np.isfinite(x)) and np.linalg.norm(x) > 0]
-    return max(cands, key=lambda x: float(np.min(n @ (x / np.linalg.norm(x)))), default=None)
+    return -r[:d] / r[d]
 
 
 def _has_nonzero_direction(n: np.ndarray) -> bool:

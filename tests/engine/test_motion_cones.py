@@ -85,6 +85,26 @@ def test_largest_cone_is_maximal_against_brute_force():
         assert np.min(np.array(rim) @ n.T) >= -1e-9
 
 
+def test_largest_cone_by_nnls_agrees_with_the_qp_on_dense_steep_normals():
+    """Lawson–Hanson's LDP by NNLS against the QP min ‖x‖² s.t. N x ≥ 1 solved by osqp (the
+    method before it), on 800 noisy normals of a steep, tilted dome: the same axis and angle."""
+    import scipy.sparse as sp
+
+    from freecad_cone.motion._qp import QP
+
+    _, nrm = sample_parametric_joint(dome(78.0), 800, (0, 1), (0, 1))
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    n = (nrm + 0.01 * rng.normal(size=nrm.shape)) @ q.T
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    c = largest_circular_cone(n)
+    res = QP(sp.eye(3, format="csc"), np.zeros(3), sp.csc_matrix(n), np.ones(len(n)), np.full(len(n), np.inf)).solve()
+    assert res.solved
+    x = res.x / np.linalg.norm(res.x)
+    assert c.axis == pytest.approx(x, abs=1e-7)
+    assert c.half_angle_deg == pytest.approx(math.degrees(math.asin(np.min(n @ x))), abs=1e-7)
+    assert 5.0 < c.half_angle_deg < 12.0  # 90° − 78° less the noise
+
+
 def dome(theta_max_deg):
     """A spherical cap of polar extent θmax (unit sphere, normals outward): the exact disassembly
     cone of a part resting in it is K(+z, 90° − θmax)."""
