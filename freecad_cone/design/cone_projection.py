@@ -7,25 +7,41 @@ joint, over thousands of candidates whose sampled normals barely move between ne
 candidates (Nelder–Mead steps). So the optimal passive set (columns with λ > 0) of every f is kept
 and tried first, for all f at once: a batched least-squares solve on those columns, then the KKT
 test — λ > 0 on them and Aᵀr ≤ tol on every column — which proves the point optimal (the problem
-is convex). The vectors that fail it get up to :data:`REPAIR_STEPS` batched Lawson–Hanson steps
-from there (drop the columns whose λ is not positive, else add the steepest one), each proved
-by the same test: in 3D a small move often changes the optimal set by a column or two (on the
-slope's realisation the steps fixed 11 306 of the 20 229 sets that failed, and the cold solves
-fell from 23 697 to 8 923). Only the rest are re-solved by scipy's nnls (scipy's has no warm
-start), whose answer gives their new passive set. The result is the NNLS optimum either way;
-the projection onto a closed convex cone is unique, so the distance does not depend on which λ
-reached it.
+is convex). The vectors that fail it get Lawson–Hanson's active-set steps, batched over them, from
+there (a least-squares point with a non-positive λ: step back from the last feasible point until
+a λ reaches 0 and drop that column; a feasible one that is not optimal: add the steepest column),
+each proved by the same test, while the steps are cheaper than nnls on the rows left
+(:func:`_worth_a_step`). Only the rest are solved by scipy's nnls (it has no warm start), whose
+answer gives their new passive set.
+
+The steps began as up to three simplified ones (drop every non-positive column, else add one; no
+step back). On the Horse-sized case's first joints that left ~1.7·10⁴ nnls solves per joint,
+0.1 ms each and half of the realisation's time; the full steps leave ~10², and the joints' time
+fell by a quarter (the same parameters to 4 decimals: the distances differ in the last bits).
+The result is the NNLS optimum either way; the projection onto a closed convex cone is unique,
+so the distance does not depend on which λ reached it.
 """
 
 from __future__ import annotations
+
+import contextlib
 
 import numpy as np
 from scipy.optimize import nnls
 
 #: KKT tolerance on Aᵀr for unit right-hand sides (columns of A are unit-ish generalised normals)
 KKT_TOL = 1e-11
-#: batched Lawson–Hanson steps tried from the remembered sets before a row goes to nnls
-REPAIR_STEPS = 3
+#: batched Lawson–Hanson steps per dimension of the space before a row goes to nnls
+STEPS_PER_DIMENSION = 4
+
+
+def _worth_a_step(rows: int, d: int, m: int) -> bool:
+    """Whether a batched step is cheaper than nnls on the ``rows`` left (d × m problems). Measured:
+    a step ~120 µs whatever the rows; nnls ~11 µs per row at 3 × 50 (2D joints), ~83 µs at
+    6 × 220 (3D). So the 2D rows that the remembered sets leave go straight to nnls unless there
+    are many, while in 3D the steps win from two rows on (the Horse-sized case's realisation had
+    ~1.7·10⁴ nnls solves per joint; the steps leave ~10²)."""
+    return rows * (5.0 + 0.06 * d * m) > 120.0
 
 
 class ConeDistances:
@@ -50,33 +66,14 @@ class ConeDistances:
         if k == 0:
             return np.zeros(0)
         d, m = a.shape
-        dist = np.full(k, np.nan)
         if self._passive is not None and len(self._passive[0]) == k and self._passive[2] < m:
             idx, used = self._passive[0].copy(), self._passive[1].copy()
-            dist, lam, grad = self._warm(a, faces, idx, used)
-            todo = np.flatnonzero(np.isnan(dist))
-            self.warm_hits += k - len(todo)
-            failed = len(todo)
-            for _ in range(REPAIR_STEPS):  # Lawson–Hanson steps from the remembered sets, batched
-                if not len(todo):
-                    break
-                u, lt, gt = used[todo], lam[todo], grad[todo]
-                neg = u & (lt <= 0)
-                drop = neg.any(axis=1)
-                u[neg] = False  # infeasible: drop the non-positive columns
-                grow = ~drop & (~u).any(axis=1)  # else take the steepest column into a free slot
-                rows = np.flatnonzero(grow)
-                slot = np.argmax(~u[rows], axis=1)
-                idx[todo[rows], slot] = np.argmax(gt[rows], axis=1)
-                u[rows, slot] = True
-                used[todo] = u
-                dt, lam[todo], grad[todo] = self._warm(a, faces[todo], idx[todo], used[todo])
-                dist[todo] = dt
-                todo = todo[np.isnan(dt)]
-            self.repaired += failed - len(todo)
+            remembered = True
         else:
             idx, used = np.zeros((k, d), int), np.zeros((k, d), bool)
-            todo = np.arange(k)
+            remembered = False
+        dist = self._active_set(a, faces, idx, used, remembered)
+        todo = np.flatnonzero(np.isnan(dist))
         for i in todo:
             lam_i, res = nnls(a, faces[i])
             dist[i] = res * res
@@ -85,6 +82,64 @@ class ConeDistances:
             idx[i, :len(q)], used[i, :len(q)] = q, True
         self.cold_solves += len(todo)
         self._passive = (idx, used, int(idx[used].max()) if used.any() else -1)
+        return dist
+
+    def _active_set(self, a, faces, idx, used, remembered: bool) -> np.ndarray:
+        """Lawson–Hanson, batched over the rows, from each row's remembered passive set (``idx``,
+        ``used``: updated in place). Distances where the KKT test proves the optimum, NaN where a
+        row did not get there within its steps (or its set filled up or went singular)."""
+        k, p = idx.shape
+        dist, z, grad = self._warm(a, faces, idx, used)
+        if remembered:
+            self.warm_hits += int(np.count_nonzero(~np.isnan(dist)))
+        live = np.flatnonzero(np.isnan(dist))
+        x = np.zeros((k, p))
+        has_x = np.zeros(k, bool)  # x: a feasible point (λ > 0 on the set) to step back towards
+        rows = np.arange(k)
+        m = a.shape[1]
+        for _ in range(STEPS_PER_DIMENSION * p):
+            if not _worth_a_step(len(live), p, m):
+                break
+            live = live[~np.isnan(z[live]).any(axis=1)]  # a singular set: nnls decides
+            if not len(live):
+                break
+            u, zl, xl, hx = used[live], z[live], x[live], has_x[live]
+            neg = u & (zl <= 0)
+            back = neg.any(axis=1)
+            # an infeasible least-squares point: step from x towards it until a λ reaches 0 and drop
+            # that column (without a feasible x yet: drop every non-positive one)
+            step = back & hx
+            if step.any():
+                xs, zs, ns = xl[step], zl[step], neg[step]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    ratio = np.where(ns, xs / (xs - zs), np.inf)
+                ratio = np.nan_to_num(ratio, nan=0.0, posinf=np.inf)
+                first = np.argmin(ratio, axis=1)
+                t = np.clip(ratio[np.arange(len(first)), first], 0.0, 1.0)[:, None]
+                xs = xs + t * (zs - xs)
+                gone = (xs <= 0.0) & u[step]
+                gone[np.arange(len(first)), first] = True
+                xs[gone] = 0.0
+                xl[step], u[step] = xs, u[step] & ~gone
+            u[back & ~hx] &= ~neg[back & ~hx]
+            # a feasible one that is not optimal: it is the new x; the steepest column joins the set
+            grow = ~back
+            xl[grow], hx[grow] = zl[grow], True
+            full = grow & u.all(axis=1)
+            g = np.where(grow & ~full)[0]
+            if len(g):
+                gg = grad[live[g]].copy()
+                gg[rows[:len(g), None].repeat(p, 1)[u[g]], idx[live[g]][u[g]]] = -np.inf
+                slot = np.argmax(~u[g], axis=1)
+                idx[live[g], slot] = np.argmax(gg, axis=1)
+                u[g, slot] = True
+                xl[g, slot] = 0.0
+            used[live], x[live], has_x[live] = u, xl, hx
+            live = live[~full]  # a full set that is not optimal: nnls decides
+            dt, z[live], grad[live] = self._warm(a, faces[live], idx[live], used[live])
+            dist[live] = dt
+            self.repaired += int(np.count_nonzero(~np.isnan(dt)))
+            live = live[np.isnan(dt)]
         return dist
 
     @staticmethod
@@ -98,8 +153,11 @@ class ConeDistances:
         rhs = np.einsum("kpd,kd->kp", cols, faces)
         try:
             lam = np.linalg.solve(gram, rhs[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:  # a singular set: every row of this batch to nnls
-            return np.full(k, np.nan), np.zeros((k, p)), np.zeros((k, a.shape[1]))
+        except np.linalg.LinAlgError:  # a singular set: row by row, λ = NaN on the singular ones
+            lam = np.full((k, p), np.nan)
+            for i in range(k):
+                with contextlib.suppress(np.linalg.LinAlgError):
+                    lam[i] = np.linalg.solve(gram[i], rhs[i])
         r = faces - np.einsum("kpd,kp->kd", cols, lam)
         grad = r @ a  # (k, m): Aᵀr per row
         ok = np.all((lam > 0) | ~used, axis=1) & (np.max(grad, axis=1) <= KKT_TOL)

@@ -21,13 +21,19 @@ def test_warm_started_distances_equal_nnls_on_a_moving_cone(dim, m):
         a = a0 + 1e-3 * (step % 5) * rng.normal(size=a0.shape)
         ref = sum(nnls(a, f)[1] ** 2 for f in faces)
         assert cd(a, faces) == pytest.approx(ref, rel=1e-10, abs=1e-14)
-    # both paths ran: most right-hand sides were proved optimal from the previous active set
-    assert cd.warm_hits > 0.5 * 60 * len(faces) and cd.cold_solves >= len(faces)
+    # most right-hand sides were proved optimal from the previous active set, most of the first
+    # call's by the batched Lawson–Hanson steps from empty sets (the last few rows go to nnls)
+    assert cd.warm_hits > 0.5 * 60 * len(faces) and cd.repaired > 0.5 * len(faces)
 
 
-def test_repaired_active_sets_equal_nnls_on_a_fast_moving_cone():
+@pytest.mark.parametrize("steps", [4, 0])
+def test_repaired_active_sets_equal_nnls_on_a_fast_moving_cone(steps, monkeypatch):
     """A cone that moves 10× more per call: many remembered sets are off by a column or two and
-    are repaired by the batched Lawson–Hanson steps, the rest go to nnls; all equal nnls."""
+    are repaired by the batched Lawson–Hanson steps; all equal nnls. With no steps allowed every
+    set that is not proved optimal at once goes to nnls, with the same result."""
+    from freecad_cone.design import cone_projection
+
+    monkeypatch.setattr(cone_projection, "STEPS_PER_DIMENSION", steps)
     rng = np.random.default_rng(7)
     a0 = rng.normal(size=(6, 200))
     a0[0] += 2.0
@@ -39,7 +45,10 @@ def test_repaired_active_sets_equal_nnls_on_a_fast_moving_cone():
         each = cd.each(a, faces)
         ref = np.array([nnls(a, f)[1] ** 2 for f in faces])
         assert np.allclose(each, ref, rtol=1e-10, atol=1e-14)
-    assert cd.repaired > 50 and cd.warm_hits > 0 and cd.cold_solves > len(faces)
+    if steps:
+        assert cd.repaired > 50 and cd.warm_hits > 0 and cd.cold_solves < 0.1 * cd.repaired
+    else:
+        assert cd.repaired == 0 and cd.warm_hits > 0 and cd.cold_solves > 50
 
 
 def test_inside_and_polar_right_hand_sides():
