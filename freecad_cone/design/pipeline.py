@@ -367,6 +367,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         stages = [gset | set(free[:k]) for k in range(1, len(free) + 1)]
 
     lower: dict[int, SiteCone] = {}
+    rectangles: dict[int, tuple] = {}  # 3D: each site's inscribed rectangle, from its first realisation
     kin_struct = structure
     history, best, last = [], None, None
     notes: list[str] = []
@@ -426,6 +427,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
             if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
                 opts["fixed_u"] = shared_u[(a, b)]
+            if site.index in rectangles:
+                opts["rectangle"] = rectangles[site.index]
             job = (planar, cone, None, _frame(system), direction, alpha_deg, kin.wrenches.get(site.index), opts, None)
             return job, current[a], current[b]
 
@@ -436,6 +439,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             if not bj.problems:
                 current[a], current[b] = bj.part_a, bj.part_b
                 shared_u.setdefault((a, b), np.asarray(bj.realisation.u, float))
+            if bj.realisation.rectangle is not None:
+                rectangles.setdefault(cone.site.index, bj.realisation.rectangle)
             joints.append(JointDesign(cone.site, cone, bj.realisation, bj.half_angle_deg, bj.axis, bj.problems))
             step(f"iteration {it}: joint {a}-{b} built ({len(joints)} of {total})")
 
@@ -615,7 +620,10 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
         new_a, new_b, problems = _split_unmerged(rz, shape_a, shape_b, union, planar, site, problems)
     solids_s = time.perf_counter() - t0
     if problems:
-        retry = _realise_one(job[:7] + ({**job[7], "margin": RETRY_MARGIN * site.span},) + job[8:])
+        again = {**job[7], "margin": RETRY_MARGIN * site.span}
+        if rz.rectangle is not None:
+            again["rectangle"] = rz.rectangle
+        retry = _realise_one(job[:7] + (again,) + job[8:])
         retry.site_index = site.index
         t0 = time.perf_counter()
         r_a, r_b, r_problems = _split(retry, shape_a, shape_b, union, planar, site)

@@ -98,6 +98,9 @@ class Realisation:
     rows: np.ndarray  # generalised normals of the samples (system coordinates)
     evaluations: int = 0
     notes: list[str] = field(default_factory=list)
+    #: 3D: the rectangle inscribed in the contact (corner, e1, e2, l1, l2), for the site's next
+    #: realisations (its LPs took 1.4–3 s on each of the sphere's contacts, half of a joint's time)
+    rectangle: tuple | None = None
 
     def to_dict(self) -> dict:
         return {"site": self.site_index, "type": self.kind, "params": self.params,
@@ -497,13 +500,16 @@ class PatchSite:
 def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, direction, alpha_deg: float | None,
                   n_samples: int = SAMPLES_3D, margin: float | None = None, grid: int = 9,
                   wrenches=None, max_tilt_deg: float = 45.0, tilt_grid: int = 3, fixed_u=None,
-                  kinds=(N_TYPE, Z_TYPE)) -> Realisation:
+                  kinds=(N_TYPE, Z_TYPE), rectangle=None) -> Realisation:
     """``fixed_u``: as for :func:`realise_planar` (Fig. 8), the two tilts then follow from it.
     ``kinds``: the n-type patch first; the z-type patch (both orientations) only when the n-type
-    does not meet V̄ or its constraints — as in 2D."""
+    does not meet V̄ or its constraints — as in 2D. ``rectangle``: the contact's inscribed
+    rectangle (:func:`profiles.inscribed_rectangle`) when a realisation of this site already has it."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
-    corner, e1, e2, l1, l2 = inscribed_rectangle(ps.polygon, ps.normal)
+    if rectangle is None:
+        rectangle = inscribed_rectangle(ps.polygon, ps.normal)
+    corner, e1, e2, l1, l2 = rectangle
     fixed = None
     if fixed_u is not None:
         fu = np.asarray(fixed_u, float)
@@ -577,7 +583,7 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     else:
         params.update(h1=float(z[1]), h2=float(z[2]), axis=int(axis))
     rz = Realisation(-1, f"patch-{kind}", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm,
-                     rows, evals[0])
+                     rows, evals[0], rectangle=rectangle)
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
