@@ -56,6 +56,9 @@ ENERGY_TOL = 1e-9  # relative energy counted as equilibrium by the kinematic mod
 #: every bench case gives the same design (300 changed the diagonal overhang's). Single-key
 #: designs (L-BFGS phase 1) keep 3000: at 600 the sphere's design lost its interlocking
 PHASE1_MAX_ITER = 600
+#: seconds between heartbeats while waiting for worker processes (a forked start here, the
+#: joints being built in the pipeline): ``heartbeat()`` lets a GUI repaint and take a cancel
+HEARTBEAT_S = 0.25
 #: IPOPT iterations of the robust phase 2 (equilibrium also under the tilted gravities). Where it
 #: succeeds it took 14-1152 iterations on every bench case and engine test; where it cannot, it ran
 #: to 3000 (4.1 s on the 10° bonded tower) before the phase 2 without the tilt took over
@@ -242,15 +245,17 @@ class KinematicDesign:
 
     def solve(self, cases: list[LoadCase], robust_cases: list[LoadCase] | None = None,
               initial: KinematicResult | None = None, starts: int = 6, seed: int = 0,
-              workers: int = 1, progress=None) -> KinematicResult:
+              workers: int = 1, progress=None, heartbeat=None) -> KinematicResult:
         """Multi-start phase 1 (the first start that reaches equilibrium and assemblability wins,
         else the lowest energy), then phase 2 from it. ``workers`` > 1 solves the next starts in
         that many forked processes while the earlier ones are judged: the same starts, taken in
         the same order by the same rule, so the result is the serial one (a relaxed iteration that
         finds no equilibrium runs all 7 starts, ~1.3 s each on the Horse-sized case).
-        ``progress(k)`` after the k-th start (it may raise to cancel)."""
+        ``progress(k)`` after the k-th start (it may raise to cancel); ``heartbeat()`` about every
+        :data:`HEARTBEAT_S` while waiting for a forked start (it may raise too)."""
         p1 = None
-        with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers)) as results:
+        with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers,
+                                          heartbeat)) as results:
             for k, r in enumerate(results, 1):
                 if progress is not None:
                     progress(k)
@@ -288,7 +293,7 @@ class KinematicDesign:
                 r = polished
         return r
 
-    def _phase1_results(self, cases: list[LoadCase], starts: list[KinematicResult], workers: int):
+    def _phase1_results(self, cases: list[LoadCase], starts: list[KinematicResult], workers: int, heartbeat=None):
         """Phase 1 from each start, in order; with ``workers`` > 1 up to that many ahead at once in
         forked processes (IPOPT is deterministic, so each result is the one a serial run gets).
         The consumer may stop early: the starts still running are then terminated."""
@@ -304,7 +309,12 @@ class KinematicDesign:
         try:
             pending = [pool.apply_async(_phase1_forked, (st,)) for st in starts[:workers]]
             for k in range(len(starts)):
-                r = pending.pop(0).get()
+                ahead = pending.pop(0)
+                while heartbeat is not None and not ahead.ready():
+                    ahead.wait(HEARTBEAT_S)
+                    if not ahead.ready():
+                        heartbeat()
+                r = ahead.get()
                 if k + workers < len(starts):
                     pending.append(pool.apply_async(_phase1_forked, (starts[k + workers],)))
                 yield r

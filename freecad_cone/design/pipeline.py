@@ -37,6 +37,7 @@ from ..occ import is_occ_error
 from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary, surface_triangles
 from .joint_cone import planar_exact_cone
 from .kinematic import (
+    HEARTBEAT_S,
     ROBUST_TILT_DEG,
     KinematicDesign,
     KinematicResult,
@@ -304,9 +305,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
 
     ``progress(message)`` is called at every step (each kinematic start, each joint built, each
     check of the solids): for a progress bar, and to cancel. Whatever it raises ends the design
-    there (the worker processes are stopped) and reaches the caller."""
+    there (the worker processes are stopped) and reaches the caller. If it has a ``heartbeat()``
+    method, that is called about every :data:`HEARTBEAT_S` while this process waits for its
+    workers (the joints being built, the relaxed iterations' kinematic starts), so that a GUI can
+    repaint and take a cancel between steps seconds apart; it may raise to cancel too."""
     t_start = time.perf_counter()
     step = progress or _no_progress
+    beat = getattr(progress, "heartbeat", None)
     workers = min(4, os.cpu_count() or 1) if workers is None else workers
     times = {"kinematic": 0.0, "realization": 0.0, "solids": 0.0, "verification": 0.0}
     kinds = _kinds(joint_type)
@@ -393,6 +398,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         # the first a start mostly wins, and in a forked process IPOPT's BLAS has one thread (the
         # sphere's winning L-BFGS start: 18.2 s in this process, 36.3 s in a child)
         kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers if last else 1,
+                       heartbeat=beat,
                        progress=lambda k, it=it: step(f"iteration {it}: kinematic design, start {k} done"))
         history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0
@@ -449,7 +455,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         t0 = time.perf_counter()
         order = [c for batch in _independent_batches(kin.cones) for c in batch]
         site_args = (axis, spacing) if planar else (2 * spacing,)
-        prep, built = _build_in_order(order, make_job, finish, planar, samples_3d, site_args, workers)
+        prep, built = _build_in_order(order, make_job, finish, planar, samples_3d, site_args, workers, beat)
         # the wall time after the sites' preparation, shared out by the stages' shares of the builds' time
         wall = time.perf_counter() - t0 - prep
         share = sum(bj.solids_s for bj in built) / max(sum(bj.total_s for bj in built), 1e-12)
@@ -659,11 +665,13 @@ def _build_remote(args):
     return bj
 
 
-def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site_args, workers: int):
+def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site_args, workers: int,
+                    heartbeat=None):
     """Build the joints of ``order`` with the results of exactly the sites before each that share a
     part with it, as a serial run in that order would, but each as soon as those are done, in
     ``workers`` processes. ``make_job(cone)`` → (job, shape A, shape B) from the current solids;
-    ``finish(cone, built)`` takes a result. Returns (time spent in make_job, the results)."""
+    ``finish(cone, built)`` takes a result; ``heartbeat()`` is called every :data:`HEARTBEAT_S`
+    in which no joint finished. Returns (time spent in make_job, the results)."""
     parts = [{c.site.part_a, c.site.part_b} for c in order]
     deps = [{i for i in range(k) if parts[i] & parts[k]} for k in range(len(order))]
     prep, built = 0.0, []
@@ -699,7 +707,9 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site
                     inputs[k] = (a, b)
                     payload = (job, dump_shapes([a, b]), (planar, samples_3d, site_args))
                     running[pool.submit(_build_remote, payload)] = k
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            finished, _ = wait(running, timeout=HEARTBEAT_S if heartbeat else None, return_when=FIRST_COMPLETED)
+            if not finished:
+                heartbeat()
             for fut in sorted(finished, key=running.get):
                 k = running.pop(fut)
                 bj = fut.result()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -610,8 +611,6 @@ def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at, monke
     design or while the joints' processes build them, and the process still building the other
     joint (two separate leaning pairs: their joints are independent) is terminated, not waited
     for: that joint's build is made to take a minute. (The kinematic starts' processes: above.)"""
-    import time
-
     from freecad_cone.design import pipeline
 
     left = prisms_from_polygons(leaning_stack_polygons(1, 0.6, 10.0), 5.0)
@@ -628,3 +627,36 @@ def test_what_progress_raises_cancels_the_design_and_stops_its_workers(at, monke
         design_assembly(shapes=left + right, grounded=["c0", "rc0"], alpha_deg=ALPHA, progress=cancel, workers=2)
     assert _no_workers_left()
     assert time.monotonic() - t0 < 30.0
+
+
+class _Heartbeats:
+    """A progress callback with a heartbeat that cancels once the first joint is built."""
+
+    def __init__(self):
+        self.built_at, self.beats = None, 0
+
+    def __call__(self, message):
+        if message.endswith("built (1 of 2)"):
+            self.built_at = time.monotonic()
+
+    def heartbeat(self):
+        self.beats += 1
+        if self.built_at is not None:
+            raise _Stop("heartbeat")
+
+
+def test_a_heartbeat_cancels_while_a_joint_is_still_building(monkeypatch):
+    """Between steps seconds apart the progress callback's heartbeat() is called while the
+    workers build (a GUI repaints and takes Esc there): cancelled from it while the only joint
+    left takes a minute, the design ends within a heartbeat, its worker terminated."""
+    from freecad_cone.design import pipeline
+
+    left = prisms_from_polygons(leaning_stack_polygons(1, 0.6, 10.0), 5.0)
+    right = prisms_from_polygons({f"r{n}": [(x + 100.0, y) for x, y in poly]
+                                  for n, poly in leaning_stack_polygons(1, 0.6, 10.0).items()}, 5.0)
+    monkeypatch.setattr(pipeline, "_build_remote", _slow_on_the_right)
+    progress = _Heartbeats()
+    with pytest.raises(_Stop, match="heartbeat"):
+        design_assembly(shapes=left + right, grounded=["c0", "rc0"], alpha_deg=ALPHA, progress=progress, workers=2)
+    assert progress.beats >= 1 and time.monotonic() - progress.built_at < 3 * pipeline.HEARTBEAT_S + 1.0
+    assert _no_workers_left()

@@ -92,7 +92,8 @@ def test_run_design_writes_a_3d_z_type_patch_joint():
 
 
 class EscAfter:
-    """FreeCAD's progress indicator as a user who presses Esc before the ``n``-th step."""
+    """FreeCAD's progress indicator as a user who presses Esc before its ``n``-th call (a step or
+    a heartbeat between steps)."""
 
     def __init__(self, n: int):
         self.n, self.steps, self.stopped = n, 0, False
@@ -110,9 +111,10 @@ class EscAfter:
 
 
 def test_a_design_cancelled_from_the_progress_bar_leaves_the_document_as_it_was():
-    """Esc at the first joint built (step 4: the parts as they are, the kinematic design, its
-    first start, the joint): FreeCADAbort reaches the caller, the bar is stopped, and the
-    document has the same objects, placements and undo steps as before."""
+    """Esc at the bar's 4th call (after the parts as they are, the kinematic design and its
+    first start: the first joint built, or a heartbeat while it builds): FreeCADAbort reaches
+    the caller, the bar is stopped, and the document has the same objects, placements and undo
+    steps as before."""
     import pytest
 
     from freecad_cone.fc.progress import freecad_progress, is_abort

@@ -217,12 +217,12 @@ def test_esc_on_the_progress_bar_cancels_the_design_and_leaves_the_document_unch
     the document keeps its objects and undo steps."""
     from freecad_cone.fc import samples
 
-    class EscAtFirstJoint:
+    class EscAtFourthCall:
         instances = []
 
         def __init__(self):
             self.steps, self.stopped = 0, False
-            EscAtFirstJoint.instances.append(self)
+            EscAtFourthCall.instances.append(self)
 
         def start(self, text, total):
             self.text = text
@@ -245,13 +245,57 @@ def test_esc_on_the_progress_bar_cancels_the_design_and_leaves_the_document_unch
         Gui.runCommand("Cone_Design")
         QtWidgets.QApplication.processEvents()
         panel = _design_panel()
-        App.Base.ProgressIndicator = EscAtFirstJoint
+        App.Base.ProgressIndicator = EscAtFourthCall
         panel.accept()
         QtWidgets.QApplication.processEvents()
-        (bar,) = EscAtFirstJoint.instances
+        (bar,) = EscAtFourthCall.instances
         assert bar.text == "Designing cone joints" and bar.steps == 4 and bar.stopped
         assert "Design cone joints: cancelled; the document is unchanged" in _report_text()
         assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
     finally:
         App.Base.ProgressIndicator = real
+        App.closeDocument(doc.Name)
+
+
+def _slow_joint_build(args):
+    """The joints' worker body, 1.5 s longer (module level: it is pickled by name)."""
+    import time
+
+    from freecad_cone.design import pipeline
+
+    time.sleep(1.5)
+    return pipeline._real_build_remote(args)
+
+
+def test_the_window_processes_events_between_the_designs_steps(monkeypatch):
+    """With FreeCAD's own progress bar: while the worker processes build a joint (here made
+    1.5 s slower) the engine's heartbeats let Qt process events, so a timer due 0.3 s after
+    the first joint is built fires before the second is (without them the window would
+    freeze from one step to the next)."""
+    import time
+
+    from PySide import QtCore
+
+    from freecad_cone.design import pipeline
+    from freecad_cone.fc import cone_joints, samples
+    from freecad_cone.fc.progress import freecad_progress
+
+    monkeypatch.setattr(pipeline, "_real_build_remote", pipeline._build_remote, raising=False)
+    monkeypatch.setattr(pipeline, "_build_remote", _slow_joint_build)
+    doc = samples.leaning_pair_document("design_heartbeat")
+    at, fired = {}, []
+    try:
+        with freecad_progress("Designing cone joints") as step:
+            def recording(message):
+                at[message.split(": ")[-1]] = time.monotonic()
+                if message.endswith("built (1 of 2)"):
+                    QtCore.QTimer.singleShot(300, lambda: fired.append(time.monotonic()))
+                step(message)
+
+            recording.heartbeat = step.heartbeat
+            summary = cone_joints.run_design(doc, "Assembly", alpha_deg=5.0, progress=recording)
+        second = next(t for m, t in at.items() if m.endswith("built (2 of 2)"))
+        assert summary["equilibrium_after"]
+        assert fired and fired[0] < second, (fired, at)
+    finally:
         App.closeDocument(doc.Name)
