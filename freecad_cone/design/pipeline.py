@@ -19,6 +19,7 @@ solids for the parts it changed, with one cone joint per designable contact:
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -65,6 +66,15 @@ MAX_ITERATIONS = 4
 RETRY_MARGIN = 0.2  # of the contact's span, when a joint's split fails (default margin 0.08)
 DEFAULT_ALPHA_DEG = 5.0
 MAX_PATCH_TILT_DEG = 80.0
+#: 3D, under gravity: the patch of a part held by one joint alone on a side contact (its normal
+#: more than 45° from gravity) may be sheared this far (a French cleat), its tilts searched on a
+#: grid of this many values each (the default patch: 45°, 3). On the Horse-sized case the head and the tail hang on
+#: side contacts; with 45° their joints ended at the bound and the design not in equilibrium
+#: (relative energy 4.3e-6); with 60° and 5 it is in equilibrium after 2 iterations (hooks sheared
+#: 58° and 60°). 70° or 80° did worse (9e-8, 7.5e-6): a diagonal hook at the bound won the grid
+LONE_PATCH_TILT_DEG = 60.0
+LONE_TILT_GRID = 5
+SIDE_CONTACT_COS = math.cos(math.radians(45.0))  # a side (wall-like) contact: |n̂·ĝ| below this
 #: 3D: a joint's margin is measured to the union's triangles (:class:`realize.MeshDistance`) when
 #: the boundary samples' nominal chord error (half their step) exceeds this fraction of it (the
 #: realiser's margin is at most MARGIN_FRACTION × the contact's span). The nominal one: the
@@ -427,6 +437,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             # a part held by this joint alone may come out along the joint's own u, whatever
             # the kinematic design's direction (its box model cannot tell which way a hook opens)
             direction = None if b in lone else kin.directions.get(b)
+            if not planar and direction is None and key is None and abs(site.normal @ g) < SIDE_CONTACT_COS:
+                # a part hung on a wall by this joint alone: a hook sheared further, searched finer
+                opts["max_tilt_deg"], opts["tilt_grid"] = LONE_PATCH_TILT_DEG, LONE_TILT_GRID
             if not planar and direction is not None:
                 # a removal direction far from the normal needs a hook sheared at least that far
                 oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))

@@ -569,6 +569,24 @@ def test_parts_that_are_not_prisms_of_one_thickness_are_designed_in_3d():
     assert is_prism_assembly(tower, np.array([0.0, 1.0, 0.0]))
 
 
+def test_the_horse_sized_assembly_is_designed_into_equilibrium_with_hooks_for_its_hung_parts():
+    """MOCCA's 3D showcase at its size (13 parts on a ground slab, 15 contacts): not in equilibrium
+    as boxes; designed, in equilibrium on the solids (the force-based test, frictionless) and
+    assemblable at α 5°. The head and the tail hang on side contacts by one joint each, and their
+    patches are hooks sheared far (up to pipeline.LONE_PATCH_TILT_DEG): with the default 45° they
+    ended at that bound and the design was not in equilibrium (relative energy 4.3e-6)."""
+    from freecad_cone.design import pipeline
+
+    r = design_assembly(shapes=DS.horse_like(), grounded=["ground"], alpha_deg=5.0)
+    assert not r.equilibrium_before and r.equilibrium_after and r.assemblable_after, r.summary()
+    assert r.energy_after <= 1e-12 and len(r.joints) == 15
+    assert sum(not j.split_problems for j in r.joints) >= 14  # one leg's may stay a flat contact
+    for part in ("head", "tail"):
+        (j,) = [j for j in r.joints if j.site.part_b == part]
+        tilt = max(abs(j.realisation.params["tilt1_deg"]), abs(j.realisation.params["tilt2_deg"]))
+        assert 45.0 < tilt <= pipeline.LONE_PATCH_TILT_DEG + 1e-9 and not j.split_problems, j.realisation.params
+
+
 def test_a_post_with_a_deeper_beam_is_designed_as_3d_patches():
     """A post carries a beam twice its depth, a block hangs on the beam's end face: the contact
     normals (z, x) share the x-z plane, so until session 7 the design took it as planar and cut
