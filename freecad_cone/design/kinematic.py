@@ -34,6 +34,7 @@ for the planar contacts kept as they are.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from contextlib import closing
 from dataclasses import dataclass, field
@@ -223,6 +224,7 @@ class KinematicDesign:
         self.min_ap = math.radians(min_aperture_deg)
         self.min_rot = min_rotation_fraction
         self.lower = lower or {}  # site index -> a realised joint's cone, which V̄ must contain
+        self._heartbeat = None  # solve()'s, while it runs in this process (not in forked starts)
         self.nt = 1 if system.planar else 2
 
     # ------------------------------------------------------------------------------------------
@@ -252,10 +254,18 @@ class KinematicDesign:
         the same order by the same rule, so the result is the serial one (a relaxed iteration that
         finds no equilibrium runs all 7 starts, ~1.3 s each on the Horse-sized case).
         ``progress(k)`` after the k-th start (it may raise to cancel); ``heartbeat()`` about every
-        :data:`HEARTBEAT_S` while waiting for a forked start (it may raise too)."""
+        :data:`HEARTBEAT_S`, from IPOPT's iterations in this process and while waiting for a
+        forked start (it may raise too)."""
+        self._heartbeat = heartbeat
+        try:
+            return self._solve_starts(cases, robust_cases, initial, starts, seed, workers, progress)
+        finally:
+            self._heartbeat = None
+
+    def _solve_starts(self, cases, robust_cases, initial, starts, seed, workers, progress) -> KinematicResult:
         p1 = None
         with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers,
-                                          heartbeat)) as results:
+                                          self._heartbeat)) as results:
             for k, r in enumerate(results, 1):
                 if progress is not None:
                     progress(k)
@@ -487,8 +497,14 @@ class KinematicDesign:
                 "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-8}
         if (hessian or self.hessian) != "exact":
             opts["ipopt.hessian_approximation"] = hessian or self.hessian
+        beat = None
+        if self._heartbeat is not None:
+            beat = _IterationHeartbeat(X.shape[0], G.shape[0], self._heartbeat)
+            opts["iteration_callback"] = beat
         solver = ca.nlpsol("kinematic", "ipopt", {"x": X, "f": f_obj, "g": G}, opts)
         sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        if beat is not None and beat.error is not None:
+            raise beat.error
         status = solver.stats()["return_status"]
         xv = np.array(sol["x"]).ravel()
         vals = ca.Function("vals", [X], [energy if phase == 1 else ca.SX(0)])
@@ -559,4 +575,51 @@ _FORKED: tuple[KinematicDesign, list[LoadCase]] | None = None  # the design a fo
 
 def _phase1_forked(start: KinematicResult) -> KinematicResult:
     design, cases = _FORKED
+    design._heartbeat = None  # the parent's (a GUI's) callback is not for a forked child
     return design._phase1(cases, start)
+
+
+class _IterationHeartbeat(ca.Callback):
+    """IPOPT's iteration callback (casadi ``iteration_callback``): ``heartbeat()`` at the first
+    iteration and then every :data:`HEARTBEAT_S`, so that a GUI stays responsive through a long
+    in-process solve (the sphere's first L-BFGS start and polish, ~20 s). Whatever it raises stops
+    IPOPT (a non-zero return: User_Requested_Stop) and is raised again after the solve. It does
+    not change the iterates (the same solution to the bit, with and without)."""
+
+    def __init__(self, nx: int, ng: int, heartbeat):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.heartbeat = nx, ng, heartbeat
+        self.error, self.last = None, -math.inf
+        self.construct("heartbeat", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        now = time.monotonic()
+        if self.error is None and now - self.last >= HEARTBEAT_S:
+            self.last = now
+            try:
+                self.heartbeat()
+            except BaseException as exc:  # a GUI's cancel (FreeCADAbort is a BaseException)
+                self.error = exc
+        return [1 if self.error is not None else 0]

@@ -663,6 +663,40 @@ class _Heartbeats:
             raise _Stop("heartbeat")
 
 
+class _Counting:
+    """A progress callback that keeps the steps and counts the heartbeats (raising at the
+    ``stop_at``-th, if given)."""
+
+    def __init__(self, stop_at=None):
+        self.seen, self.beats, self.stop_at = [], 0, stop_at
+
+    def __call__(self, message):
+        self.seen.append(message)
+
+    def heartbeat(self):
+        self.beats += 1
+        if self.beats == self.stop_at:
+            raise _Stop("heartbeat in the kinematic design")
+
+
+def test_heartbeats_come_from_ipopts_iterations_and_change_nothing():
+    """The first iteration's kinematic design runs IPOPT in this process: its iteration
+    callback gives the heartbeats there. They do not change the design (the same joints to the
+    bit), and one that raises stops IPOPT and ends the design before its first start is done."""
+    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.6, 10.0), 5.0)
+    plain = design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA)
+    counting = _Counting()
+    beaten = design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=counting)
+    assert counting.beats >= 1
+    assert [j.realisation.params for j in beaten.joints] == [j.realisation.params for j in plain.joints]
+    assert beaten.energy_history == plain.energy_history
+    stopping = _Counting(stop_at=1)
+    with pytest.raises(_Stop, match="kinematic"):
+        design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=stopping)
+    assert "iteration 1: kinematic design" in stopping.seen
+    assert not any("start 1 done" in m for m in stopping.seen)
+
+
 def test_a_heartbeat_cancels_while_a_joint_is_still_building(monkeypatch):
     """Between steps seconds apart the progress callback's heartbeat() is called while the
     workers build (a GUI repaints and takes Esc there): cancelled from it while the only joint
