@@ -68,10 +68,11 @@ DEFAULT_ALPHA_DEG = 5.0
 MAX_PATCH_TILT_DEG = 80.0
 #: 3D, under gravity: the patch of a part held by one joint alone on a side contact (its normal
 #: more than 45° from gravity) may be sheared this far (a French cleat), its tilts searched on a
-#: grid of this many values each (the default patch: 45°, 3). On the Horse-sized case the head and the tail hang on
-#: side contacts; with 45° their joints ended at the bound and the design not in equilibrium
-#: (relative energy 4.3e-6); with 60° and 5 it is in equilibrium after 2 iterations (hooks sheared
-#: 58° and 60°). 70° or 80° did worse (9e-8, 7.5e-6): a diagonal hook at the bound won the grid
+#: grid of this many values each (the default patch: 45°, 3). On the Horse-sized case the head
+#: and the tail hang on side contacts; with 45° their joints ended at the bound and the design not
+#: in equilibrium (relative energy 4.3e-6); with 60° and 5 it is in equilibrium after 2
+#: iterations (hooks sheared 58° and 60°). 70° or 80° did worse (9e-8, 7.5e-6): a diagonal hook
+#: at the bound won the grid
 LONE_PATCH_TILT_DEG = 60.0
 LONE_TILT_GRID = 5
 SIDE_CONTACT_COS = math.cos(math.radians(45.0))  # a side (wall-like) contact: |n̂·ĝ| below this
@@ -317,8 +318,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     check of the solids): for a progress bar, and to cancel. Whatever it raises ends the design
     there (the worker processes are stopped) and reaches the caller. If it has a ``heartbeat()``
     method, that is called about every :data:`HEARTBEAT_S` while this process waits for its
-    workers (the joints being built, the relaxed iterations' kinematic starts), so that a GUI can
-    repaint and take a cancel between steps seconds apart; it may raise to cancel too."""
+    workers (the joints being built, the relaxed iterations' kinematic starts) and from IPOPT's
+    iterations in the kinematic starts it solves itself, so that a GUI can repaint and take a
+    cancel between steps seconds apart; it may raise to cancel too."""
     t_start = time.perf_counter()
     step = progress or _no_progress
     beat = getattr(progress, "heartbeat", None)

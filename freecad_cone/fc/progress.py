@@ -4,8 +4,8 @@ In the GUI it is the status bar's progress bar, and Esc cancels: the next step t
 ``FreeCAD.Base.FreeCADAbort`` (after FreeCAD asks whether to abort), which ends the design before
 anything is written, so the document stays as it was. In freecadcmd it prints to the console.
 Every step also goes to the report view's log. Between steps (they can be seconds apart) the
-engine calls the callback's ``heartbeat()`` while it waits for its worker processes, which lets
-the bar process events and take the Esc then."""
+engine calls the callback's ``heartbeat()`` (while it waits for its worker processes, and from
+IPOPT's iterations), which processes Qt's events, so the window repaints and takes the Esc."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def freecad_progress(title: str, indicator=None):
         bar.next(True)  # True: may raise FreeCADAbort when the user pressed Esc
 
     def heartbeat() -> None:
-        """Between steps (the engine waits for its worker processes): Qt's events, so that the
+        """Between steps (the engine waits for its workers, or IPOPT iterates): Qt's events, so the
         window repaints and Esc reaches the bar within a fraction of a second. The bar's next()
         alone does not process them (measured in FreeCAD 1.0: a timer due during a 2 s build
         fired only at the next step). While the bar runs, FreeCAD's progress bar filters the
