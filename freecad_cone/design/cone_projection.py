@@ -95,7 +95,6 @@ class ConeDistances:
         live = np.flatnonzero(np.isnan(dist))
         x = np.zeros((k, p))
         has_x = np.zeros(k, bool)  # x: a feasible point (λ > 0 on the set) to step back towards
-        rows = np.arange(k)
         m = a.shape[1]
         for _ in range(STEPS_PER_DIMENSION * p):
             if not _worth_a_step(len(live), p, m):
@@ -129,7 +128,7 @@ class ConeDistances:
             g = np.where(grow & ~full)[0]
             if len(g):
                 gg = grad[live[g]].copy()
-                gg[rows[:len(g), None].repeat(p, 1)[u[g]], idx[live[g]][u[g]]] = -np.inf
+                gg[np.nonzero(u[g])[0], idx[live[g]][u[g]]] = -np.inf  # the set's own columns
                 slot = np.argmax(~u[g], axis=1)
                 idx[live[g], slot] = np.argmax(gg, axis=1)
                 u[g, slot] = True

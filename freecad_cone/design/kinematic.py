@@ -264,8 +264,7 @@ class KinematicDesign:
 
     def _solve_starts(self, cases, robust_cases, initial, starts, seed, workers, progress) -> KinematicResult:
         p1 = None
-        with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers,
-                                          self._heartbeat)) as results:
+        with closing(self._phase1_results(cases, list(self._starts(initial, starts, seed)), workers)) as results:
             for k, r in enumerate(results, 1):
                 if progress is not None:
                     progress(k)
@@ -303,7 +302,7 @@ class KinematicDesign:
                 r = polished
         return r
 
-    def _phase1_results(self, cases: list[LoadCase], starts: list[KinematicResult], workers: int, heartbeat=None):
+    def _phase1_results(self, cases: list[LoadCase], starts: list[KinematicResult], workers: int):
         """Phase 1 from each start, in order; with ``workers`` > 1 up to that many ahead at once in
         forked processes (IPOPT is deterministic, so each result is the one a serial run gets).
         The consumer may stop early: the starts still running are then terminated."""
@@ -320,10 +319,10 @@ class KinematicDesign:
             pending = [pool.apply_async(_phase1_forked, (st,)) for st in starts[:workers]]
             for k in range(len(starts)):
                 ahead = pending.pop(0)
-                while heartbeat is not None and not ahead.ready():
+                while self._heartbeat is not None and not ahead.ready():
                     ahead.wait(HEARTBEAT_S)
                     if not ahead.ready():
-                        heartbeat()
+                        self._heartbeat()
                 r = ahead.get()
                 if k + workers < len(starts):
                     pending.append(pool.apply_async(_phase1_forked, (starts[k + workers],)))
