@@ -690,6 +690,24 @@ def _side_of(piece, shape_a, shape_b) -> str:
     return "a" if common_volume(piece, shape_a) >= 0.5 * volume(piece) else "b"
 
 
+def _rejoined(pieces: list) -> list:
+    """One side's pieces fused again when they are one solid together: the tool, extended flat
+    beyond the contact, also cuts that side's material elsewhere (the bumps an earlier joint left
+    on a slab that several legs stand on, cut off by the next leg's contact plane; the Horse), and
+    those cuts do not belong to this joint. Pieces that do not touch stay apart (and fail the
+    split's one-piece-per-side check)."""
+    if len(pieces) <= 1:
+        return pieces
+    whole = pieces[0]
+    try:
+        for piece in pieces[1:]:
+            whole = fuse(whole, piece, merge=False)  # merged, the joint's faces would join the rest
+    except RuntimeError:
+        return pieces
+    solids = sub_shapes(whole, TopAbs_SOLID)
+    return solids if len(solids) == 1 else pieces
+
+
 def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0, union=None) -> SplitResult:
     """Split A ∪ B by ``tool``; each resulting solid goes to the original it overlaps most.
     ``union``: :func:`fuse` (A, B), when the caller has it."""
@@ -701,6 +719,7 @@ def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0, union=None) -> Split
     for s in sub_shapes(pieces, TopAbs_SOLID):
         side = _side_of(s, shape_a, shape_b)
         (side_a if side == "a" else side_b).append(s)
+    side_a, side_b = _rejoined(side_a), _rejoined(side_b)
     if len(side_a) != 1 or len(side_b) != 1:
         notes.append(f"split gave {len(side_a)} piece(s) for A and {len(side_b)} for B (expected 1 each)")
     return SplitResult(_as_one(side_a), _as_one(side_b), union, tool, len(side_a), len(side_b), notes)

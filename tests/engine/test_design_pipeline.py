@@ -580,7 +580,11 @@ def test_the_horse_sized_assembly_is_designed_into_equilibrium_with_hooks_for_it
     r = design_assembly(shapes=DS.horse_like(), grounded=["ground"], alpha_deg=5.0)
     assert not r.equilibrium_before and r.equilibrium_after and r.assemblable_after, r.summary()
     assert r.energy_after <= 1e-12 and len(r.joints) == 15
-    assert sum(not j.split_problems for j in r.joints) >= 14  # one leg's may stay a flat contact
+    # every joint built by the split with its extended surface: the legs' contact planes, extended,
+    # cut the bumps earlier legs' joints left on the slab, and the split rejoins those pieces
+    # (until session 11 one leg's joint stayed a flat contact and others were built locally)
+    assert all(not j.split_problems for j in r.joints), [j.split_problems for j in r.joints]
+    assert not [n for j in r.joints for n in j.realisation.notes if "built locally" in n or "realised again" in n]
     for part in ("head", "tail"):
         (j,) = [j for j in r.joints if j.site.part_b == part]
         tilt = max(abs(j.realisation.params["tilt1_deg"]), abs(j.realisation.params["tilt2_deg"]))

@@ -124,12 +124,13 @@ def test_tool_is_turned_where_its_tangent_runs_into_the_part_that_goes_on():
         assert chk.volume_rel_error < 1e-8 and chk.joint_gap < 1e-9
 
 
-def test_tool_ends_short_between_the_parts_where_every_line_from_the_end_runs_in():
+def test_tool_ends_short_between_the_parts_where_every_line_from_the_end_runs_in(monkeypatch):
     """A T-junction as on the 30 degree bonded tower: beyond the contact's left end a 0.2 mm
     channel runs between B's overhang and A's ledge, and a post of A stands in it 0.5 mm from
     the end. Every line from the end (the tangent, turned 15-45 degrees) enters A or B within the
-    pad, so the tangent's line is cut short halfway to the post: the full line cuts the post in
-    two, the short one splits the union exactly."""
+    pad, so the tangent's line is cut short halfway to the post. The full line cuts the post in
+    two; the split rejoins A's two pieces (:func:`solids._rejoined`), so that gives the same
+    parts, and without the rejoin it fails."""
     A = S.fuse(S.fuse(S.box((0, 0, -4), (10, T, 4)), S.box((-3, 0, -4), (3, T, 3.9))),
                S.box((-0.7, 0, -0.1), (0.2, T, 0.15)))
     B = S.fuse(S.box((0, 0, 0), (10, T, 5)), S.box((-3, 0, 0.1), (3, T, 4.9)))
@@ -140,12 +141,16 @@ def test_tool_ends_short_between_the_parts_where_every_line_from_the_end_runs_in
     (s0, e0), (s1, e1) = S.extension_ends(p, union, ext, 0.5 * sum(z_range))
     assert ext > 0.7 and abs(s0) < 1e-12 and abs(s1) < 1e-12  # the clamped ends' tangents: the chord
     assert e0 == pytest.approx(0.25, abs=1e-6) and e1 == ext
-    full = S.check_split(S.split_union(A, B, S.planar_joint_face(p, z_range, ext)[0], union=union), A, B)
-    assert not full.ok
-    chk = S.check_split(S.split_union(A, B, S.planar_joint_tool(p, union)[0], union=union), A, B)
-    assert chk.ok, chk.problems
-    assert chk.volume_a == pytest.approx(S.volume(A) + T * p.area_between_chord(), rel=1e-9)
-    assert chk.volume_rel_error < 1e-9 and chk.joint_gap < 1e-9
+    full_line = S.planar_joint_face(p, z_range, ext)[0]
+    for tool in (S.planar_joint_tool(p, union)[0], full_line):
+        chk = S.check_split(S.split_union(A, B, tool, union=union), A, B)
+        assert chk.ok, chk.problems
+        assert chk.volume_a == pytest.approx(S.volume(A) + T * p.area_between_chord(), rel=1e-9)
+        assert chk.volume_rel_error < 1e-9 and chk.joint_gap < 1e-9
+    with monkeypatch.context() as m:
+        m.setattr(S, "_rejoined", lambda pieces: pieces)
+        full = S.split_union(A, B, full_line, union=union)
+        assert (full.pieces_a, full.pieces_b) == (2, 1) and not S.check_split(full, A, B).ok
 
 
 def test_joint_face_is_the_exact_profile():
@@ -245,10 +250,11 @@ def test_patch_tenon_moves_exact_blocks_and_refuses_one_that_leaves_the_part():
         S.patch_tenon(BicubicPatch.n_type(c, e1, e2, l1, l2, 6.0), A, B)  # B is 5 high
 
 
-def test_local_patch_split_matches_the_extended_split_and_spares_the_rest():
+def test_local_patch_split_matches_the_extended_split_and_spares_the_rest(monkeypatch):
     """The 3D local construction: on two boxes it gives the extended split's volumes; on an L-shaped
     A whose contact plane, extended, runs through A's other leg, the extended split cuts A in two
-    while the local one leaves that leg alone."""
+    (the split then rejoins the two pieces: the same parts as the local one's) while the local
+    one leaves that leg alone."""
     A, B = S.box((0, 0, -4), (10, 8, 4)), S.box((0, 0, 0), (10, 8, 5))
     face = np.array([[0, 0, 0], [10, 0, 0], [10, 8, 0], [0, 8, 0]], float)
     c, e1, e2, l1, l2 = inset_rectangle(*inscribed_rectangle(face, Z), 1.0)
@@ -268,11 +274,17 @@ def test_local_patch_split_matches_the_extended_split_and_spares_the_rest():
     assert S.volume(L) == pytest.approx(624.0, rel=1e-12)
     B2 = S.box((0, 0, 0), (10, 8, 5))
     tool2, _ = S.patch_joint_shell(patch, [[-1, -1, 0], [16, -1, 0], [16, 9, 0], [-1, 9, 0]])
-    assert S.split_union(L, B2, tool2).pieces_a == 2  # the leg is cut off
+    with monkeypatch.context() as m:
+        m.setattr(S, "_rejoined", lambda pieces: pieces)
+        assert S.split_union(L, B2, tool2).pieces_a == 2  # the leg is cut off
     res2 = S.local_patch_split(patch, L, B2)
-    chk2 = S.check_split(res2, L, B2)
-    assert chk2.ok, chk2.problems
-    assert S.volume(res2.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
+    ext2 = S.split_union(L, B2, tool2)  # the leg's two pieces rejoined: the same parts
+    for r in (res2, ext2):
+        chk2 = S.check_split(r, L, B2)
+        assert chk2.ok, chk2.problems
+        assert S.volume(r.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
+        assert S.volume(r.part_b) == pytest.approx(400.0 - bump, rel=1e-9)
+    assert S.common_volume(res2.part_a, ext2.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
 
 
 def test_split_pieces_cross_processes_exactly_and_keep_their_shared_face():
