@@ -43,7 +43,7 @@ from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
-from scipy.optimize import linprog, minimize_scalar
+from scipy.optimize import minimize
 
 N_TYPE = "n"
 Z_TYPE = "z"
@@ -507,13 +507,56 @@ class BicubicPatch:
         return float(np.max(np.linalg.norm(self.gradient(s.ravel(), t.ravel()), axis=1)))
 
 
-def inscribed_rectangle(polygon, normal, n_ratios: int = 41) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+#: rectangles within this relative area of the largest tie (the sphere's near-regular contacts have
+#: equal ones on symmetric edges, decided by rounding until session 11)
+RECTANGLE_TIE = 1e-6
+RECTANGLE_ASPECT = 10.0  # l2 / l1 within [1/10, 10]
+
+
+def _edge_rectangle(H: np.ndarray) -> tuple[float, float, float, float]:
+    """The largest axis-aligned rectangle (x0, y0, l1, l2) inside the convex ccw polygon ``H``:
+    max log l1 + log l2 subject to its 4 corners in every edge's half-plane and the aspect bounds,
+    a concave program with linear constraints (one optimum area), by SLSQP from a small square at
+    the vertices' mean, then scaled about its centre onto the polygon (exactly inside)."""
+    E = np.roll(H, -1, axis=0) - H
+    out = np.column_stack([E[:, 1], -E[:, 0]]) / np.linalg.norm(E, axis=1)[:, None]
+    off = np.einsum("ij,ij->i", out, H)
+    corners = [np.column_stack([out[:, 0], out[:, 1], i * out[:, 0], j * out[:, 1]]) for i in (0, 1) for j in (0, 1)]
+    A = np.vstack(corners + [[[0, 0, 1 / RECTANGLE_ASPECT, -1], [0, 0, -RECTANGLE_ASPECT, 1]]])
+    b = np.concatenate([np.tile(off, 4), [0.0, 0.0]])
+    m = H.mean(axis=0)
+    s0 = 1e-3 * float(np.min(np.ptp(H, axis=0)))
+    res = minimize(lambda v: -math.log(v[2]) - math.log(v[3]), np.array([m[0] - s0 / 2, m[1] - s0 / 2, s0, s0]),
+                   jac=lambda v: np.array([0.0, 0.0, -1.0 / v[2], -1.0 / v[3]]), method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": lambda v: b - A @ v, "jac": lambda v: -A}],
+                   bounds=[(None, None), (None, None), (1e-9 * s0, None), (1e-9 * s0, None)],
+                   options={"ftol": 1e-15, "maxiter": 500})
+    x0, y0, l1, l2 = (float(v) for v in res.x)
+    c = np.array([x0 + l1 / 2, y0 + l2 / 2])
+    if np.any(out @ c >= off):  # SLSQP ended outside: the start
+        c, l1, l2 = m, s0, s0
+    half = np.array([[i * l1 / 2, j * l2 / 2] for i in (-1, 1) for j in (-1, 1)])
+    reach = (half @ out.T).max(axis=0)  # per edge: how far the rectangle reaches beyond its centre
+    scale = min(1.0, float(np.min((off - out @ c) / reach)))
+    return c[0] - scale * l1 / 2, c[1] - scale * l2 / 2, scale * l1, scale * l2
+
+
+def inscribed_rectangle(polygon, normal, prefer=None, ties: bool = False):
     """A large rectangle inside a convex planar contact polygon (Fig. 9a).
 
-    Returns (corner, e1, e2, l1, l2) with e1 × e2 = ``normal``. For every polygon edge direction
-    and every aspect ratio l2/l1 on a log grid (0.1 … 10) the largest such rectangle is a small LP
-    (corner and l1, linear constraints: the 4 corners inside every edge's half-plane); the largest
-    area wins. The true maximum-area rectangle need not be edge-aligned, so this is a lower bound.
+    Returns (corner, e1, e2, l1, l2) with e1 × e2 = ``normal``. For every polygon edge direction,
+    the largest rectangle with a side along it (aspect l2/l1 within 1/10 … 10;
+    :func:`_edge_rectangle`); the largest area wins. The true maximum-area rectangle need not be
+    edge-aligned, so this is a lower bound.
+
+    e1 is the side most nearly along ``prefer`` projected into the plane, pointing along it (the
+    design passes part B's removal direction: the patch's first tilt then leans towards it);
+    without ``prefer`` (or one along the normal) the world axis most nearly in the plane stands
+    in. Ties (areas within :data:`RECTANGLE_TIE`, e.g. symmetric edges of a near-regular polygon)
+    go to the rectangle with a side most nearly along that direction; ``ties=True`` returns all
+    the distinct tied rectangles instead, that one first. Until session 11 each edge took ~70
+    HiGHS LPs (a log grid of aspect ratios, then a bounded search), 50–100× slower for the same
+    areas (to 2e-8), and ties went to whichever edge rounding favoured.
     """
     P = np.asarray(polygon, float)
     nz = _unit(normal)
@@ -524,37 +567,32 @@ def inscribed_rectangle(polygon, normal, n_ratios: int = 41) -> tuple[np.ndarray
     from scipy.spatial import ConvexHull
 
     hull = q[ConvexHull(q).vertices]  # counter-clockwise
-    edges = np.roll(hull, -1, axis=0) - hull
-    best = None
-    for e in edges:
-        ang = math.atan2(e[1], e[0])
-        R = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])  # local -> q
-        H = hull @ R  # vertices in the rotated frame
-        E = np.roll(H, -1, axis=0) - H
-        out_n = np.column_stack([E[:, 1], -E[:, 0]])  # outward normals (ccw polygon)
-        off = np.einsum("ij,ij->i", out_n, H)
-
-        def lp(log_r, out_n=out_n, off=off):
-            r = math.exp(log_r)
-            A = [np.column_stack([out_n[:, 0], out_n[:, 1], out_n[:, 0] * i + out_n[:, 1] * j * r])
-                 for i in (0, 1) for j in (0, 1)]  # variables x0, y0, l: corners (x0 + i·l, y0 + j·r·l) inside
-            res = linprog([0, 0, -1], A_ub=np.vstack(A), b_ub=np.tile(off, 4),
-                          bounds=[(None, None), (None, None), (0, None)], method="highs")
-            return (res.x[2] ** 2 * r, res.x, r) if res.status == 0 else (-1.0, None, r)
-
-        grid = np.linspace(math.log(0.1), math.log(10.0), n_ratios)
-        vals = [lp(g)[0] for g in grid]
-        k = int(np.argmax(vals))
-        lo, hi = grid[max(0, k - 1)], grid[min(len(grid) - 1, k + 1)]
-        opt = minimize_scalar(lambda g: -lp(g)[0], bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
-        for cand in (lp(opt.x), lp(grid[k])):
-            if cand[1] is not None and (best is None or cand[0] > best[0]):
-                best = (cand[0], cand[1], cand[2], R)
-    _, (x0, y0, l1), r, R = best
-    d1 = R[:, 0] @ np.vstack([a1, a2])
-    d2 = R[:, 1] @ np.vstack([a1, a2])
-    corner = c + x0 * d1 + y0 * d2
-    return corner, d1, d2, float(l1), float(l1 * r)
+    ref = None if prefer is None else np.asarray(prefer, float) - (np.asarray(prefer, float) @ nz) * nz
+    if ref is None or np.linalg.norm(ref) <= 1e-6 * np.linalg.norm(prefer):
+        axis = np.eye(3)[int(np.argmin(np.abs(nz)))]
+        ref = axis - (axis @ nz) * nz
+    ref = _unit(ref)
+    found = []
+    for e in np.roll(hull, -1, axis=0) - hull:
+        d1 = _unit(e[0] * a1 + e[1] * a2)
+        d2 = np.cross(nz, d1)
+        R = np.column_stack([[e[0], e[1]], [-e[1], e[0]]]) / math.hypot(*e)  # edge frame -> q
+        x0, y0, l1, l2 = _edge_rectangle(hull @ R)
+        centre = c + (x0 + l1 / 2) * d1 + (y0 + l2 / 2) * d2
+        # the side most nearly along ref as e1, pointing along it
+        (g1, m1), (g2, m2) = max([((d1, l1), (d2, l2)), ((d2, l2), (-d1, l1)), ((-d1, l1), (-d2, l2)),
+                                  ((-d2, l2), (d1, l1))], key=lambda s: float(s[0][0] @ ref))
+        found.append((l1 * l2, round(float(g1 @ ref), 9), centre, g1, g2, m1, m2))
+    best = max(f[0] for f in found)
+    tied = sorted((f for f in found if f[0] >= (1 - RECTANGLE_TIE) * best), key=lambda f: -f[1])  # stable
+    size = math.sqrt(best)
+    distinct = []
+    for f in tied:  # the same rectangle from another edge (a square's four): once
+        if not any(np.linalg.norm(f[2] - g[2]) <= 1e-6 * size and abs(f[3] @ g[3]) >= 1 - 1e-9 for g in distinct):
+            distinct.append(f)
+    out = [(centre - 0.5 * (l1 * e1 + l2 * e2), e1, e2, float(l1), float(l2))
+           for _, _, centre, e1, e2, l1, l2 in distinct]
+    return out if ties else out[0]
 
 
 def inset_rectangle(corner, e1, e2, l1: float, l2: float, margin: float):

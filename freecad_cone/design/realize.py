@@ -61,6 +61,11 @@ POLISH_VIOLATION = 1e-8
 MIN_RADIUS = 0.0
 MAX_RADIUS_FRACTION = 0.05
 NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
+#: 3D: Nelder–Mead from this many best grid points per rectangle. With 1 the sphere's design hung
+#: on which of two equal rectangles a contact got: with one choice it was interlocking and
+#: assemblable, with the other not; with 2 and every equal rectangle searched it is, all 12 joints
+#: feasible (3 were not), for 2 s more
+PATCH_STARTS = 2
 GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 #: 2D: a feasible n-type joint this close to V̄ (unit normals within ~0.6° of its cone) is kept
 #: without searching the z-type. On the towers and the stack the z-type then never won (the n-type's
@@ -504,17 +509,71 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     """``fixed_u``: as for :func:`realise_planar` (Fig. 8), the two tilts then follow from it.
     ``kinds``: the n-type patch first; the z-type patch (both orientations) only when the n-type
     does not meet V̄ or its constraints — as in 2D. ``rectangle``: the contact's inscribed
-    rectangle (:func:`profiles.inscribed_rectangle`) when a realisation of this site already has it."""
+    rectangle (:func:`profiles.inscribed_rectangle`) when a realisation of this site already has it.
+
+    Without it, the patch is searched over each of the contact's largest rectangles (several when
+    they tie, as on the sphere's near-regular contacts) and the best joint's rectangle is kept: the
+    search's tilt grid follows the rectangle's sides, so which of two equal rectangles is taken
+    changes the joint, and until session 11 rounding decided it."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
-    if rectangle is None:
-        rectangle = inscribed_rectangle(ps.polygon, ps.normal)
+    rects = ([rectangle] if rectangle is not None
+             else inscribed_rectangle(ps.polygon, ps.normal, prefer=direction, ties=True))
+    tmax = math.radians(max_tilt_deg)
+    evaluators = [_patch_evaluator(r, objective, ps, system, direction, alpha_deg, n_samples, margin, fixed_u, tmax)
+                  for r in rects]
+    found = None
+    for kind in kinds:
+        for axis in ((0,) if kind == N_TYPE else (0, 1)):
+            rz = _search_patch(kind, axis, evaluators, grid, tmax, tilt_grid if fixed_u is None else 1)
+            if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
+                found = rz
+        if found is not None and found[3][4] <= GOOD_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
+            break
+    if found is None:
+        raise ValueError("contact too thin for a patch joint")
+    # no feasibility polish here (:func:`_polish_feasible`): on the sphere it cost the design its
+    # assemblability and took 153 s instead of 66 (more iterations)
+    v, (kind, axis, which), z, (patch, pts, nrm, rows, dist, viol) = found
+    fixed = evaluators[which].fixed
+    if fixed is not None:
+        z = np.concatenate([z[:-2], fixed])
+    params = {"inset": float(z[0]), "l1": float(patch.l1), "l2": float(patch.l2),
+              "tilt1_deg": math.degrees(float(z[-2])), "tilt2_deg": math.degrees(float(z[-1]))}
+    if kind == N_TYPE:
+        params["h"] = float(z[1])
+    else:
+        params.update(h1=float(z[1]), h2=float(z[2]), axis=int(axis))
+    rz = Realisation(-1, f"patch-{kind}", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm,
+                     rows, sum(ev.count for ev in evaluators), rectangle=rects[which])
+    if viol > FEASIBLE_VIOLATION:
+        rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
+    if len(rects) > 1:
+        rz.notes.append(f"searched over {len(rects)} equal inscribed rectangles, kept #{which + 1}")
+    return rz
+
+
+@dataclass
+class _PatchEvaluator:
+    """A patch joint's objective and constraints over one rectangle: ``evaluate(kind, axis, z)``."""
+    evaluate: object
+    hmax: float  # the heights' bound
+    fixed: tuple | None  # the tilts when u is fixed (Fig. 8)
+    counter: list
+
+    @property
+    def count(self) -> int:
+        return self.counter[0]
+
+
+def _patch_evaluator(rectangle, objective, ps, system, direction, alpha_deg, n_samples, margin, fixed_u,
+                     tmax) -> _PatchEvaluator:
     corner, e1, e2, l1, l2 = rectangle
     fixed = None
     if fixed_u is not None:
         fu = np.asarray(fixed_u, float)
         un = float(fu @ ps.normal)
-        if un <= math.cos(math.radians(max_tilt_deg)) * np.linalg.norm(fu):
+        if un <= math.cos(tmax) * np.linalg.norm(fu):
             raise ValueError("the shared principal direction is too far from this contact's normal")
         fixed = (math.atan(float(fu @ e1) / un), math.atan(float(fu @ e2) / un))
     span = min(l1, l2)
@@ -530,7 +589,6 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     st = np.linspace(0, 1, m)
     S, T = (g.ravel() for g in np.meshgrid(st, st, indexing="ij"))
     inner = (S > 0) & (S < 1) & (T > 0) & (T < 1)
-    tmax = math.radians(max_tilt_deg)
 
     def evaluate(kind, axis, z):
         """z: (inset, h, tilt1, tilt2) for the n-type, (inset, h1, h2, tilt1, tilt2) for the z-type."""
@@ -561,57 +619,40 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
         dist = objective(rows)
         return dist + PENALTY * aim + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)
 
-    found = None
-    for kind in kinds:
-        for axis in ((0,) if kind == N_TYPE else (0, 1)):
-            rz = _search_patch(kind, axis, evaluate, hmax, grid, tmax, tilt_grid if fixed is None else 1)
-            if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
-                found = rz
-        if found is not None and found[3][4] <= GOOD_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
-            break
-    if found is None:
-        raise ValueError("contact too thin for a patch joint")
-    # no feasibility polish here (:func:`_polish_feasible`): on the sphere it cost the design its
-    # assemblability and took 153 s instead of 66 (more iterations)
-    v, (kind, axis), z, (patch, pts, nrm, rows, dist, viol) = found
-    if fixed is not None:
-        z = np.concatenate([z[:-2], fixed])
-    params = {"inset": float(z[0]), "l1": float(patch.l1), "l2": float(patch.l2),
-              "tilt1_deg": math.degrees(float(z[-2])), "tilt2_deg": math.degrees(float(z[-1]))}
-    if kind == N_TYPE:
-        params["h"] = float(z[1])
-    else:
-        params.update(h1=float(z[1]), h2=float(z[2]), axis=int(axis))
-    rz = Realisation(-1, f"patch-{kind}", params, patch.u.copy(), dist, viol <= FEASIBLE_VIOLATION, patch, pts, nrm,
-                     rows, evals[0], rectangle=rectangle)
-    if viol > FEASIBLE_VIOLATION:
-        rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
-    return rz
+    return _PatchEvaluator(evaluate, hmax, fixed, evals)
 
 
-def _search_patch(kind, axis, evaluate, hmax, grid, tmax, tilt_grid):
-    """Grid over (inset, heights, tilts), then Nelder–Mead from the best point. The z-type's grid
-    is coarser in the heights (two of them) and untilted; Nelder–Mead still moves the tilts."""
+def _search_patch(kind, axis, evaluators, grid, tmax, tilt_grid):
+    """Grid over (inset, heights, tilts) on every rectangle's evaluator, then Nelder–Mead from the
+    :data:`PATCH_STARTS` best points of each; the best result wins. The z-type's grid is coarser in the heights (two
+    of them) and untilted; Nelder–Mead still moves the tilts."""
     tilts = [0.0] if tilt_grid <= 1 or kind == Z_TYPE else list(np.linspace(-tmax, tmax, tilt_grid))
-    if kind == N_TYPE:
-        heights = [(h,) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12]
-        insets = np.linspace(0.02, 0.3, 4)
-    else:
-        hz = np.linspace(-hmax, hmax, 5)
-        heights = [(h1, h2) for h1 in hz for h2 in hz if abs(h1) + abs(h2) > 1e-12]
-        insets = np.linspace(0.02, 0.3, 3)
-    cands = [(i, *h, a, b) for i in insets for h in heights for a in tilts for b in tilts]
-    if not cands:
+    scored = []
+    for which, ev in enumerate(evaluators):
+        hmax = ev.hmax
+        if kind == N_TYPE:
+            heights = [(h,) for h in np.linspace(-hmax, hmax, grid) if abs(h) > 1e-12]
+            insets = np.linspace(0.02, 0.3, 4)
+        else:
+            hz = np.linspace(-hmax, hmax, 5)
+            heights = [(h1, h2) for h1 in hz for h2 in hz if abs(h1) + abs(h2) > 1e-12]
+            insets = np.linspace(0.02, 0.3, 3)
+        cands = [(i, *h, a, b) for i in insets for h in heights for a in tilts for b in tilts]
+        scored += [(ev.evaluate(kind, axis, np.array(c)), np.array(c), which) for c in cands]
+    if not scored:
         return None
-    scored = [(evaluate(kind, axis, np.array(c)), np.array(c)) for c in cands]
     scored.sort(key=lambda r: _rank(r[0][0], r[0][1]))
-    (best_v, best_info), best_z = scored[0]
-    scale = np.array([1.0] + [max(hmax, 1e-9)] * (len(best_z) - 3) + [tmax, tmax])
-    res = minimize(lambda y: evaluate(kind, axis, y * scale)[0], best_z / scale, method="Nelder-Mead",
-                   options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 300})
-    z = res.x * scale if res.fun <= best_v else best_z
-    v, info = evaluate(kind, axis, z)
-    if info is None or _rank(v, info) > _rank(best_v, best_info):
-        z = best_z
+    starts = [s for which in range(len(evaluators)) for s in [s for s in scored if s[2] == which][:PATCH_STARTS]]
+    results = []
+    for (best_v, best_info), best_z, which in starts:
+        evaluate, hmax = evaluators[which].evaluate, evaluators[which].hmax
+        scale = np.array([1.0] + [max(hmax, 1e-9)] * (len(best_z) - 3) + [tmax, tmax])
+        res = minimize(lambda y, sc=scale, f=evaluate: f(kind, axis, y * sc)[0], best_z / scale,
+                       method="Nelder-Mead", options={"xatol": 1e-5, "fatol": 1e-10, "maxiter": 300})
+        z = res.x * scale if res.fun <= best_v else best_z
         v, info = evaluate(kind, axis, z)
-    return v, (kind, axis), z, info
+        if info is None or _rank(v, info) > _rank(best_v, best_info):
+            z = best_z
+            v, info = evaluate(kind, axis, z)
+        results.append((v, (kind, axis, which), z, info))
+    return min(results, key=lambda r: _rank(r[0], r[3]))

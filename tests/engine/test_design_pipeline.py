@@ -716,3 +716,37 @@ def test_a_heartbeat_cancels_while_a_joint_is_still_building(monkeypatch):
         design_assembly(shapes=left + right, grounded=["c0", "rc0"], alpha_deg=ALPHA, progress=progress, workers=2)
     assert progress.beats >= 1 and time.monotonic() - progress.built_at < 3 * pipeline.HEARTBEAT_S + 1.0
     assert _no_workers_left()
+
+
+def test_a_hexagonal_post_on_a_slope_is_designed_the_same_whichever_equal_rectangle_comes_first(monkeypatch):
+    """A hexagonal prism on a frictionless 10° slope: its contact is a regular hexagon, whose three
+    edge directions give equal inscribed rectangles. The patch is searched over all three and the
+    best joint kept (until session 11 rounding picked one rectangle), so listing them in the
+    reverse order gives the same joint (to 1e-9: the cone distances' remembered active sets see
+    the candidates in another order, and their answers differ in the last bits)."""
+    import cadquery as cq
+
+    from freecad_cone.design import realize
+    from freecad_cone.motion.samples import box, rotated
+
+    slab = rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)
+    post = rotated(cq.Workplane("XY").polygon(6, 20.0).extrude(12.0).val(), (0, 1, 0), 10)
+    shapes = [("slab", slab.wrapped), ("post", post.wrapped)]
+    found = realize.inscribed_rectangle
+
+    def designed():
+        r = design_assembly(shapes=shapes, grounded=["slab"], alpha_deg=ALPHA, workers=1)
+        assert not r.equilibrium_before and r.equilibrium_after and r.assemblable_after, r.summary()
+        (j,) = r.joints
+        return j.realisation
+
+    first = designed()
+    assert "searched over 3 equal inscribed rectangles" in " ".join(first.notes)
+    monkeypatch.setattr(realize, "inscribed_rectangle", lambda *a, **k: found(*a, **k)[::-1])
+    second = designed()
+    assert second.params.keys() == first.params.keys()
+    assert all(second.params[k] == pytest.approx(v, rel=1e-9, abs=1e-9) for k, v in first.params.items())
+    assert second.distance == pytest.approx(first.distance, rel=1e-6, abs=1e-12)
+    assert second.u == pytest.approx(first.u, abs=1e-9)
+    for a, b in zip(first.rectangle, second.rectangle):  # the same rectangle kept
+        assert np.asarray(b) == pytest.approx(np.asarray(a), abs=1e-9)

@@ -135,6 +135,74 @@ def test_inscribed_rectangle():
     assert (m1, m2) == pytest.approx((l1 - 0.5, l2 - 0.5))
 
 
+def _inside_polygon(P, normal, pts, tol=1e-9):
+    from scipy.spatial import ConvexHull
+
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    t1 = np.cross(n, [1, 0, 0] if abs(n[0]) < 0.9 else [0, 1, 0])
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    q = lambda X: np.column_stack([(np.asarray(X) - P[0]) @ t1, (np.asarray(X) - P[0]) @ t2])  # noqa: E731
+    eq = ConvexHull(q(P)).equations
+    return bool(np.all(q(pts) @ eq[:, :2].T + eq[:, 2] <= tol))
+
+
+def test_inscribed_rectangle_agrees_with_lps_over_the_aspect_ratio_and_lists_the_ties():
+    """Per edge direction the largest rectangle is a concave program (SLSQP); checked against the
+    independent method it replaced: an LP per aspect ratio (max l, the 4 corners inside every
+    edge's half-plane), dense in the ratio. On a regular hexagon (circumradius R) the three edge
+    directions tie at the central rectangle R × R·√3 (area √3 R²): ``ties=True`` lists all three,
+    the one with a side nearest ``prefer`` first, its e1 along ``prefer``."""
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        k = int(rng.integers(3, 14))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        r = rng.uniform(4, 12, k)
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        t1 = np.cross(n, [1, 0, 0])
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(n, t1)
+        P = (r * np.cos(ang) * 1.7)[:, None] * t1 + (r * np.sin(ang))[:, None] * t2 + [3.0, -2.0, 1.0]
+        c, e1, e2, l1, l2 = inscribed_rectangle(P, n)
+        assert np.cross(e1, e2) @ n == pytest.approx(1.0, abs=1e-12)
+        assert _inside_polygon(P, n, [c, c + l1 * e1, c + l2 * e2, c + l1 * e1 + l2 * e2])
+        from scipy.spatial import ConvexHull
+
+        q = np.column_stack([(P - P[0]) @ t1, (P - P[0]) @ t2])
+        hull = q[ConvexHull(q).vertices]
+        best_lp = 0.0
+        for e in np.roll(hull, -1, axis=0) - hull:
+            R = np.column_stack([e, [-e[1], e[0]]]) / np.linalg.norm(e)
+            H = hull @ R
+            E = np.roll(H, -1, axis=0) - H
+            out = np.column_stack([E[:, 1], -E[:, 0]])
+            off = np.einsum("ij,ij->i", out, H)
+            for ratio in np.exp(np.linspace(np.log(0.1), np.log(10.0), 61)):
+                A = np.vstack([np.column_stack([out[:, 0], out[:, 1], out[:, 0] * i + out[:, 1] * j * ratio])
+                               for i in (0, 1) for j in (0, 1)])
+                res = linprog([0, 0, -1], A_ub=A, b_ub=np.tile(off, 4), bounds=[(None, None)] * 2 + [(0, None)])
+                best_lp = max(best_lp, res.x[2] ** 2 * ratio)
+        assert l1 * l2 >= best_lp * (1 - 1e-8)  # at least the LPs' best on the ratio grid
+        assert l1 * l2 <= best_lp * 1.01  # and the grid (8 % apart in the ratio) comes close
+    R = 5.0
+    hexagon = [[R * np.cos(a), R * np.sin(a), 2.0] for a in np.radians(np.arange(0, 360, 60) + 10.0)]
+    prefer = [np.cos(np.radians(100.0)), np.sin(np.radians(100.0)), 0.3]
+    ties = inscribed_rectangle(hexagon, Z, prefer=prefer, ties=True)
+    assert len(ties) == 3
+    for c, e1, e2, l1, l2 in ties:
+        assert l1 * l2 == pytest.approx(np.sqrt(3) * R ** 2, rel=1e-7)
+        assert sorted((l1, l2)) == pytest.approx([R, R * np.sqrt(3)], rel=1e-6)
+        assert c + 0.5 * (l1 * e1 + l2 * e2) == pytest.approx([0, 0, 2.0], abs=1e-6)  # centred
+    ref = np.array([np.cos(np.radians(100.0)), np.sin(np.radians(100.0)), 0.0])
+    # the sides run at 10°, 70°, 130° (+ 90°): 100° is along the first's short side
+    assert ties[0][1] @ ref == pytest.approx(1.0, abs=1e-6)
+    assert all(max(abs(t[1] @ ref), abs(t[2] @ ref)) < 0.87 for t in ties[1:])
+    assert inscribed_rectangle(hexagon, Z, prefer=prefer)[1] == pytest.approx(ties[0][1])
+
+
 def test_tilted_patch_normals_are_exact_and_its_boundary_stays_in_the_plane():
     """A sheared (tilted-u) n-type patch: normals equal the cross product of finite-difference
     tangents, and the rectangle's boundary is still in the contact plane (heights vanish there)."""
