@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
@@ -382,14 +382,34 @@ def soundness(profile: PlanarProfile, limits: SoundnessLimits) -> list[str]:
 # --- 3D n-type bicubic patch (Fig. 9) -----------------------------------------------------------
 
 def _bernstein(t, nu: int = 0) -> np.ndarray:
-    """(len(t), 4) cubic Bernstein basis (or its nu-th derivative) at t."""
+    """(len(t), 4) cubic Bernstein basis (or its nu-th derivative) at t, read-only.
+
+    Remembered for the last few sample vectors: the realiser evaluates thousands of patches at
+    the same (s, t) samples, and computing the basis there (numpy's polyval and polyder) was a
+    quarter of a 3D candidate's time (the sphere: 17 of 61 s); the values are the same bits."""
     t = np.atleast_1d(np.asarray(t, float))
+    return _bernstein_of(t.tobytes(), nu)
+
+
+@lru_cache(maxsize=16)
+def _bernstein_of(t_bytes: bytes, nu: int) -> np.ndarray:
+    t = np.frombuffer(t_bytes, float)
     c = np.array([[1, -3, 3, -1], [0, 3, -6, 3], [0, 0, 3, -3], [0, 0, 0, 1]], float)  # power coeffs
     P = np.polynomial.polynomial
-    return np.column_stack([P.polyval(t, P.polyder(c[i], nu)) if nu else P.polyval(t, c[i]) for i in range(4)])
+    out = np.column_stack([P.polyval(t, P.polyder(c[i], nu)) if nu else P.polyval(t, c[i]) for i in range(4)])
+    out.setflags(write=False)
+    return out
 
 
 GRID = np.array([0.0, 1 / 3, 2 / 3, 1.0])
+
+
+@lru_cache(maxsize=1)
+def _grid_inverse() -> np.ndarray:
+    """M⁻¹ with M_ij = B_j(GRID_i): interpolation heights → Bézier control heights."""
+    out = np.linalg.inv(_bernstein(GRID))
+    out.setflags(write=False)
+    return out
 
 
 def interpolation_heights_n(h: float) -> np.ndarray:
@@ -439,8 +459,7 @@ class BicubicPatch:
         if self.direction @ self.plane_normal < 0.2:
             raise ValueError("height direction too close to the contact plane")
         self.heights = np.asarray(self.heights, float).reshape(4, 4)
-        M = _bernstein(GRID)
-        Mi = np.linalg.inv(M)
+        Mi = _grid_inverse()
         self.poles = Mi @ self.heights @ Mi.T
 
     @classmethod
