@@ -718,6 +718,43 @@ def test_a_heartbeat_cancels_while_a_joint_is_still_building(monkeypatch):
     assert _no_workers_left()
 
 
+def _slow(args):
+    """The joints' worker body, a minute longer (module level: it is pickled)."""
+    time.sleep(60.0)
+    return _build_remote(args)
+
+
+def test_a_one_joint_design_gets_heartbeats_while_its_joint_is_built(monkeypatch):
+    """With a heartbeat (the GUI's progress), a design's only joint is built in a worker as well,
+    not in this process, so the heartbeats go on and can cancel it: its build made a minute long,
+    the design ends at the first heartbeat while that worker runs, and the worker is terminated.
+    (The first iteration's kinematic starts run in this process: no child before the joint's.)
+    Without a heartbeat it is built here (the leaning pair's tests)."""
+    import multiprocessing as mp
+
+    from freecad_cone.design import pipeline
+
+    shapes = prisms_from_polygons(leaning_stack_polygons(1, 0.6, 10.0), 5.0)
+    monkeypatch.setattr(pipeline, "_build_remote", _slow)
+
+    class Beats:
+        beats = 0
+
+        def __call__(self, message):
+            pass
+
+        def heartbeat(self):
+            self.beats += 1
+            if mp.active_children():
+                raise _Stop("heartbeat")
+
+    t0 = time.monotonic()
+    with pytest.raises(_Stop, match="heartbeat"):
+        design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=Beats())
+    assert time.monotonic() - t0 < 20.0
+    assert _no_workers_left()
+
+
 def test_a_hexagonal_post_on_a_slope_is_designed_the_same_whichever_equal_rectangle_comes_first(monkeypatch):
     """A hexagonal prism on a frictionless 10° slope: its contact is a regular hexagon, whose three
     edge directions give equal inscribed rectangles. The patch is searched over all three and the
