@@ -574,7 +574,7 @@ def inscribed_rectangle(polygon, normal, prefer=None, ties: bool = False):
     in. Ties (areas within :data:`RECTANGLE_TIE`, e.g. symmetric edges of a near-regular polygon)
     go to the rectangle with a side most nearly along that direction; ``ties=True`` returns all
     the distinct tied rectangles instead, that one first. Until session 11 each edge took ~70
-    HiGHS LPs (a log grid of aspect ratios, then a bounded search), 50–100× slower for the same
+    HiGHS LPs (a log grid of aspect ratios, then a bounded search), 30–100× slower for the same
     areas (to 2e-8), and ties went to whichever edge rounding favoured.
     """
     P = np.asarray(polygon, float)

@@ -62,9 +62,9 @@ MIN_RADIUS = 0.0
 MAX_RADIUS_FRACTION = 0.05
 NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
 #: 3D: Nelder–Mead from this many best grid points per rectangle. With 1 the sphere's design hung
-#: on which of two equal rectangles a contact got: with one choice it was interlocking and
-#: assemblable, with the other not; with 2 and every equal rectangle searched it is, all 12 joints
-#: feasible (3 were not), for 2 s more
+#: on which of two equal rectangles a contact got (assemblable with rounding's choice, not with
+#: the other, nor with the best of both); with 2 and every equal rectangle searched it is, all 12
+#: joints feasible (3 were not), in 50–57 s instead of 48 (docs/design.md, "3D rectangles")
 PATCH_STARTS = 2
 GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 #: 2D: a feasible n-type joint this close to V̄ (unit normals within ~0.6° of its cone) is kept
@@ -624,8 +624,8 @@ def _patch_evaluator(rectangle, objective, ps, system, direction, alpha_deg, n_s
 
 def _search_patch(kind, axis, evaluators, grid, tmax, tilt_grid):
     """Grid over (inset, heights, tilts) on every rectangle's evaluator, then Nelder–Mead from the
-    :data:`PATCH_STARTS` best points of each; the best result wins. The z-type's grid is coarser in the heights (two
-    of them) and untilted; Nelder–Mead still moves the tilts."""
+    :data:`PATCH_STARTS` best points of each; the best result wins. The z-type's grid is coarser
+    in the heights (two of them) and untilted; Nelder–Mead still moves the tilts."""
     tilts = [0.0] if tilt_grid <= 1 or kind == Z_TYPE else list(np.linspace(-tmax, tmax, tilt_grid))
     scored = []
     for which, ev in enumerate(evaluators):
