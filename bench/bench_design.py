@@ -1,8 +1,8 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
     python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~40 s,
-        --quick ~5 s; --sphere adds Fig. 16c, ~55 s; --paper-size the 14-brick towers, the
-        Tree-like puzzle and a Horse-sized 3D assembly, ~2.5 min)
+        --quick ~5 s; --sphere adds Fig. 16c, ~50 s; --paper-size the 14-brick towers, the
+        Tree-like puzzle and a Horse-sized 3D assembly, ~2 min)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
