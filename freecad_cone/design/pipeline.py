@@ -698,8 +698,8 @@ def _build_in_order(order, make_job, finish, planar: bool, samples_3d: int, site
         prep += time.perf_counter() - t
         return out
 
-    # one joint is built here, unless there is a heartbeat: then in a worker too (its fork and
-    # shapes cost ~0.1 s), so that a GUI repaints and takes Esc during its seconds
+    # one joint is built here, unless there is a heartbeat and workers are allowed: then in a
+    # worker too (its fork and shapes cost ~0.1 s), so that a GUI repaints and takes Esc meanwhile
     if workers <= 1 or (len(order) <= 1 and heartbeat is None):
         for k, cone in enumerate(order):
             job, a, b = prepared(k)

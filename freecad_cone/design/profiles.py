@@ -387,7 +387,9 @@ def _bernstein(t, nu: int = 0) -> np.ndarray:
     Remembered for the last few sample vectors: the realiser evaluates thousands of patches at
     the same (s, t) samples, and computing the basis there (numpy's polyval and polyder) was a
     quarter of a 3D candidate's time (the sphere: 17 of 61 s); the values are the same bits."""
-    t = np.atleast_1d(np.asarray(t, float))
+    t = np.atleast_1d(np.asarray(t, float)).ravel()
+    if t.size > 4096:  # not remembered: the dense checks (max_slope's 401² samples) are one-offs
+        return _bernstein_of.__wrapped__(t.tobytes(), nu)
     return _bernstein_of(t.tobytes(), nu)
 
 
@@ -536,7 +538,7 @@ def _edge_rectangle(H: np.ndarray) -> tuple[float, float, float, float]:
     """The largest axis-aligned rectangle (x0, y0, l1, l2) inside the convex ccw polygon ``H``:
     max log l1 + log l2 subject to its 4 corners in every edge's half-plane and the aspect bounds,
     a concave program with linear constraints (one optimum area), by SLSQP from a small square at
-    the vertices' mean, then scaled about its centre onto the polygon (exactly inside)."""
+    the vertices' mean, then shrunk about its centre where it reaches outside (exactly inside)."""
     E = np.roll(H, -1, axis=0) - H
     out = np.column_stack([E[:, 1], -E[:, 0]]) / np.linalg.norm(E, axis=1)[:, None]
     off = np.einsum("ij,ij->i", out, H)
@@ -545,6 +547,8 @@ def _edge_rectangle(H: np.ndarray) -> tuple[float, float, float, float]:
     b = np.concatenate([np.tile(off, 4), [0.0, 0.0]])
     m = H.mean(axis=0)
     s0 = 1e-3 * float(np.min(np.ptp(H, axis=0)))
+    # SLSQP often ends with status 8 (a positive directional derivative in its line search) at
+    # this ftol: at the optimum to rounding there (areas within 2e-8 of the LPs', which it replaced)
     res = minimize(lambda v: -math.log(v[2]) - math.log(v[3]), np.array([m[0] - s0 / 2, m[1] - s0 / 2, s0, s0]),
                    jac=lambda v: np.array([0.0, 0.0, -1.0 / v[2], -1.0 / v[3]]), method="SLSQP",
                    constraints=[{"type": "ineq", "fun": lambda v: b - A @ v, "jac": lambda v: -A}],
@@ -606,8 +610,16 @@ def inscribed_rectangle(polygon, normal, prefer=None, ties: bool = False):
     tied = sorted((f for f in found if f[0] >= (1 - RECTANGLE_TIE) * best), key=lambda f: -f[1])  # stable
     size = math.sqrt(best)
     distinct = []
-    for f in tied:  # the same rectangle from another edge (a square's four): once
-        if not any(np.linalg.norm(f[2] - g[2]) <= 1e-6 * size and abs(f[3] @ g[3]) >= 1 - 1e-9 for g in distinct):
+    def same(f, g):  # one rectangle from two edges (a square's four), its e1 along either side
+        if np.linalg.norm(f[2] - g[2]) > 1e-6 * size:
+            return False
+        lf, lg = np.array(f[5:7]), np.array(g[5:7])
+        along = abs(float(f[3] @ g[3]))
+        return ((along >= 1 - 1e-9 and np.allclose(lf, lg, rtol=1e-6))
+                or (along <= 1e-9 and np.allclose(lf, lg[::-1], rtol=1e-6)))
+
+    for f in tied:
+        if not any(same(f, g) for g in distinct):
             distinct.append(f)
     out = [(centre - 0.5 * (l1 * e1 + l2 * e2), e1, e2, float(l1), float(l2))
            for _, _, centre, e1, e2, l1, l2 in distinct]

@@ -654,5 +654,6 @@ def _search_patch(kind, axis, evaluators, grid, tmax, tilt_grid):
         if info is None or _rank(v, info) > _rank(best_v, best_info):
             z = best_z
             v, info = evaluate(kind, axis, z)
-        results.append((v, (kind, axis, which), z, info))
-    return min(results, key=lambda r: _rank(r[0], r[3]))
+        if info is not None:
+            results.append((v, (kind, axis, which), z, info))
+    return min(results, key=lambda r: _rank(r[0], r[3])) if results else None

@@ -702,8 +702,10 @@ def _rejoined(pieces: list) -> list:
     try:
         for piece in pieces[1:]:
             whole = fuse(whole, piece, merge=False)  # merged, the joint's faces would join the rest
-    except RuntimeError:
-        return pieces
+    except Exception as exc:  # fuse's own error, or OCC's
+        if isinstance(exc, RuntimeError) or is_occ_error(exc):
+            return pieces
+        raise
     solids = sub_shapes(whole, TopAbs_SOLID)
     return solids if len(solids) == 1 else pieces
 

@@ -750,7 +750,7 @@ def test_a_one_joint_design_gets_heartbeats_while_its_joint_is_built(monkeypatch
 
     t0 = time.monotonic()
     with pytest.raises(_Stop, match="heartbeat"):
-        design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=Beats())
+        design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, progress=Beats(), workers=2)
     assert time.monotonic() - t0 < 20.0
     assert _no_workers_left()
 

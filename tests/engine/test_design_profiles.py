@@ -197,10 +197,14 @@ def test_inscribed_rectangle_agrees_with_lps_over_the_aspect_ratio_and_lists_the
         assert sorted((l1, l2)) == pytest.approx([R, R * np.sqrt(3)], rel=1e-6)
         assert c + 0.5 * (l1 * e1 + l2 * e2) == pytest.approx([0, 0, 2.0], abs=1e-6)  # centred
     ref = np.array([np.cos(np.radians(100.0)), np.sin(np.radians(100.0)), 0.0])
-    # the sides run at 10°, 70°, 130° (+ 90°): 100° is along the first's short side
-    assert ties[0][1] @ ref == pytest.approx(1.0, abs=1e-6)
+    # the sides run at 10°, 70°, 130° (+ 90°): 100° is along the first's long side (√3 R; its
+    # short side R runs along the edges at 10°)
+    assert ties[0][1] @ ref == pytest.approx(1.0, abs=1e-6) and ties[0][3] == pytest.approx(R * np.sqrt(3), rel=1e-6)
     assert all(max(abs(t[1] @ ref), abs(t[2] @ ref)) < 0.87 for t in ties[1:])
     assert inscribed_rectangle(hexagon, Z, prefer=prefer)[1] == pytest.approx(ties[0][1])
+    # a square's four edges give one rectangle, also when prefer is halfway between its sides
+    square = [[0, 0, 0], [4, 0, 0], [4, 4, 0], [0, 4, 0]]
+    assert len(inscribed_rectangle(square, Z, prefer=[1, 1, 0], ties=True)) == 1
 
 
 def test_tilted_patch_normals_are_exact_and_its_boundary_stays_in_the_plane():
