@@ -690,24 +690,55 @@ def _side_of(piece, shape_a, shape_b) -> str:
     return "a" if common_volume(piece, shape_a) >= 0.5 * volume(piece) else "b"
 
 
-def _rejoined(pieces: list) -> list:
+def _rejoined(pieces: list, others: list) -> list:
     """One side's pieces fused again when they are one solid together: the tool, extended flat
     beyond the contact, also cuts that side's material elsewhere (the bumps an earlier joint left
     on a slab that several legs stand on, cut off by the next leg's contact plane; the Horse), and
     those cuts do not belong to this joint. Pieces that do not touch stay apart (and fail the
-    split's one-piece-per-side check)."""
+    split's one-piece-per-side check). The faces the cut split are merged again, except across the
+    edges of the faces this side shares with the ``others`` (the joint's: merged, its flat ring
+    would join the part's other faces in the contact plane), which stay shared."""
     if len(pieces) <= 1:
         return pieces
     whole = pieces[0]
     try:
         for piece in pieces[1:]:
-            whole = fuse(whole, piece, merge=False)  # merged, the joint's faces would join the rest
+            whole = fuse(whole, piece, merge=False)
     except Exception as exc:  # fuse's own error, or OCC's
         if isinstance(exc, RuntimeError) or is_occ_error(exc):
             return pieces
         raise
     solids = sub_shapes(whole, TopAbs_SOLID)
-    return solids if len(solids) == 1 else pieces
+    if len(solids) != 1:
+        return pieces
+    return [_unified_keeping(solids[0], [f for o in others for f in sub_shapes(o, TopAbs_FACE)])]
+
+
+def _unified_keeping(solid, neighbour_faces: list):
+    """``solid`` with its same-domain faces merged, but not across an edge of a face it shares
+    with ``neighbour_faces`` (``IsSame``); unchanged if the merge would move its volume."""
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopTools import TopTools_MapOfShape
+
+    keep = TopTools_MapOfShape()
+    for f in sub_shapes(solid, TopAbs_FACE):
+        if any(f.IsSame(g) for g in neighbour_faces):
+            exp = TopExp_Explorer(f, TopAbs_EDGE)
+            while exp.More():
+                keep.Add(exp.Current())
+                exp.Next()
+    uni = ShapeUpgrade_UnifySameDomain(solid, True, True, True)
+    uni.KeepShapes(keep)
+    try:
+        uni.Build()
+    except Exception as exc:
+        if not is_occ_error(exc):
+            raise
+        return solid
+    out = sub_shapes(uni.Shape(), TopAbs_SOLID)
+    if len(out) != 1 or abs(volume(out[0]) - volume(solid)) > 1e-9 * volume(solid):
+        return solid
+    return out[0]
 
 
 def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0, union=None) -> SplitResult:
@@ -721,7 +752,8 @@ def split_union(shape_a, shape_b, tool, fuzzy: float = 0.0, union=None) -> Split
     for s in sub_shapes(pieces, TopAbs_SOLID):
         side = _side_of(s, shape_a, shape_b)
         (side_a if side == "a" else side_b).append(s)
-    side_a, side_b = _rejoined(side_a), _rejoined(side_b)
+    side_a = _rejoined(side_a, side_b)
+    side_b = _rejoined(side_b, side_a)
     if len(side_a) != 1 or len(side_b) != 1:
         notes.append(f"split gave {len(side_a)} piece(s) for A and {len(side_b)} for B (expected 1 each)")
     return SplitResult(_as_one(side_a), _as_one(side_b), union, tool, len(side_a), len(side_b), notes)

@@ -148,7 +148,7 @@ def test_tool_ends_short_between_the_parts_where_every_line_from_the_end_runs_in
         assert chk.volume_a == pytest.approx(S.volume(A) + T * p.area_between_chord(), rel=1e-9)
         assert chk.volume_rel_error < 1e-9 and chk.joint_gap < 1e-9
     with monkeypatch.context() as m:
-        m.setattr(S, "_rejoined", lambda pieces: pieces)
+        m.setattr(S, "_rejoined", lambda pieces, others: pieces)
         full = S.split_union(A, B, full_line, union=union)
         assert (full.pieces_a, full.pieces_b) == (2, 1) and not S.check_split(full, A, B).ok
 
@@ -275,7 +275,7 @@ def test_local_patch_split_matches_the_extended_split_and_spares_the_rest(monkey
     B2 = S.box((0, 0, 0), (10, 8, 5))
     tool2, _ = S.patch_joint_shell(patch, [[-1, -1, 0], [16, -1, 0], [16, 9, 0], [-1, 9, 0]])
     with monkeypatch.context() as m:
-        m.setattr(S, "_rejoined", lambda pieces: pieces)
+        m.setattr(S, "_rejoined", lambda pieces, others: pieces)
         assert S.split_union(L, B2, tool2).pieces_a == 2  # the leg is cut off
     res2 = S.local_patch_split(patch, L, B2)
     ext2 = S.split_union(L, B2, tool2)  # the leg's two pieces rejoined: the same parts
@@ -285,6 +285,10 @@ def test_local_patch_split_matches_the_extended_split_and_spares_the_rest(monkey
         assert S.volume(r.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
         assert S.volume(r.part_b) == pytest.approx(400.0 - bump, rel=1e-9)
     assert S.common_volume(res2.part_a, ext2.part_a) == pytest.approx(624.0 + bump, rel=1e-9)
+    # the leg's faces the plane cut are merged again: the L's 8 faces with its top split into the
+    # joint's ring and patch (both shared with B in the B-rep) and the rest
+    faces_a, faces_b = S.sub_shapes(ext2.part_a, S.TopAbs_FACE), S.sub_shapes(ext2.part_b, S.TopAbs_FACE)
+    assert len(faces_a) == 10 and sum(any(f.IsSame(g) for g in faces_b) for f in faces_a) == 2
 
 
 def test_split_pieces_cross_processes_exactly_and_keep_their_shared_face():
