@@ -178,8 +178,10 @@ def _world_shapes(model: Assembly) -> list[tuple[str, object]]:
     return out
 
 
-def _structure_of(shapes: dict[str, object], names: list[str], grounded, density, planar_axis, workers: int = 1):
-    st = from_shapes([(n, shapes[n]) for n in names], grounded, density, workers=workers)
+def _structure_of(shapes: dict[str, object], names: list[str], grounded, density, planar_axis, workers: int = 1,
+                  heartbeat=None):
+    st = from_shapes([(n, shapes[n]) for n in names], grounded, density, workers=workers, heartbeat=heartbeat,
+                     heartbeat_s=HEARTBEAT_S)
     if planar_axis is not None and st.prism_axis is None:
         st = replace(st, prism_axis=planar_axis)
     return st
@@ -318,9 +320,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     check of the solids): for a progress bar, and to cancel. Whatever it raises ends the design
     there (the worker processes are stopped) and reaches the caller. If it has a ``heartbeat()``
     method, that is called about every :data:`HEARTBEAT_S` while this process waits for its
-    workers (the joints being built, the relaxed iterations' kinematic starts) and from IPOPT's
-    iterations in the kinematic starts it solves itself, so that a GUI can repaint and take a
-    cancel between steps seconds apart; it may raise to cancel too."""
+    workers (the joints being built, the relaxed iterations' kinematic starts, the contacts of
+    the parts and of the new solids) and from IPOPT's iterations in the kinematic starts it
+    solves itself, so that a GUI can repaint and take a cancel between steps seconds apart; it
+    may raise to cancel too."""
     t_start = time.perf_counter()
     step = progress or _no_progress
     beat = getattr(progress, "heartbeat", None)
@@ -342,7 +345,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     else:
         raise TypeError("design_assembly needs a model or shapes")
     # OCC's volumes and centroids throughout (FreeCAD's Shape.Volume is ~1e-4 off on B-spline faces)
-    structure = from_shapes(named, grounded, dens, workers=workers)
+    structure = from_shapes(named, grounded, dens, workers=workers, heartbeat=beat, heartbeat_s=HEARTBEAT_S)
     original = dict(named)
     names = [n for n, _ in named]
     seq = list(sequence) if sequence is not None else [n for n in names if n in set(grounded)] + \
@@ -481,7 +484,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         step(f"iteration {it}: checking the new solids")
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
-        after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None, workers)
+        after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None, workers, beat)
         force1, assm1, dis1, goals1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
         times["verification"] += time.perf_counter() - t0
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,

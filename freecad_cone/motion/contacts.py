@@ -16,6 +16,7 @@ noise touch while modelling gaps larger than that are reported as skipped.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -225,7 +226,7 @@ def _face_infos(shape) -> list[_FaceInfo]:
 
 def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None, rel_tol: float = REL_TOL,
                   angle_tol_deg: float = ANGLE_TOL_DEG, samples: int = 200, min_area: float | None = None,
-                  workers: int = 1) -> ContactReport:
+                  workers: int = 1, heartbeat=None, heartbeat_s: float = 0.25) -> ContactReport:
     """Contacts between every pair of ``(name, shape)`` (OCP shapes in world coordinates).
 
     Planar face pairs: opposite normals within ``angle_tol_deg``, plane distance within ``tol``,
@@ -235,6 +236,9 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
 
     ``workers`` > 1: the pairs in that many forked processes (each pair's contacts depend on that
     pair alone, and they are gathered in pair order, so the report is the serial one).
+    ``heartbeat()``, if given, is called about every ``heartbeat_s`` while they run (between
+    pairs when serial), so that a GUI stays responsive; what it raises ends the search, the
+    processes terminated.
     """
     if not shapes:
         return ContactReport()
@@ -255,12 +259,22 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
         global _FORKED
         _FORKED = finder
         try:
-            with mp.get_context("fork").Pool(min(workers, len(pairs))) as pool:
-                found = pool.map(_pair_contacts_forked, pairs, chunksize=1)
+            with mp.get_context("fork").Pool(min(workers, len(pairs))) as pool:  # terminated on exit
+                running = pool.map_async(_pair_contacts_forked, pairs, chunksize=1)
+                while not running.ready():
+                    running.wait(heartbeat_s if heartbeat is not None else None)
+                    if heartbeat is not None and not running.ready():
+                        heartbeat()
+                found = running.get()
         finally:
             _FORKED = None
     else:
-        found = [finder(i, j) for i, j in pairs]
+        found, last = [], time.monotonic()
+        for i, j in pairs:
+            found.append(finder(i, j))
+            if heartbeat is not None and time.monotonic() - last >= heartbeat_s:
+                heartbeat()
+                last = time.monotonic()
     for contacts, skipped in found:
         rep.contacts.extend(contacts)
         rep.skipped.extend(skipped)

@@ -1,6 +1,7 @@
 """Contact detection between solids (OCP) and between 2D polygons."""
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -168,6 +169,71 @@ def test_a_face_two_breps_do_not_share_is_found_as_one_contact():
     assert shared.contacts[0].area == pytest.approx(3.0 * prof.length(), rel=1e-4)  # sampled quadrature
     assert key(apart) == key(shared)
     assert np.allclose(apart.contacts[0].points, shared.contacts[0].points, atol=1e-12)
+
+
+class _Stop(Exception):
+    pass
+
+
+def _slow_pair(pair):
+    """A pair's contacts in a worker, 0.5 s slower for the first pair (module level: pickled)."""
+    import time
+
+    from freecad_cone.motion import contacts
+
+    if pair == (0, 1):
+        time.sleep(0.5 if _SLOW_S is None else _SLOW_S)
+    return contacts._PAIR(pair)
+
+
+_SLOW_S = None
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_contact_search_gets_heartbeats_and_a_raising_one_stops_it(monkeypatch, workers):
+    """While the pairs are searched (in workers, or here between pairs) ``heartbeat()`` comes
+    about every ``heartbeat_s``: with the first pair 0.5 s slower, several times; the report is
+    the one without heartbeats. A heartbeat that raises ends the search at once, with a pair
+    made a minute long, and the workers are terminated."""
+    import multiprocessing as mp
+    import time
+
+    from freecad_cone.motion import contacts
+
+    shapes = world(("slab", sm.box(-50, -50, -10, 100, 100, 10)), ("a", sm.box(-10, 5, 0, 30, 20, 40)),
+                   ("b", sm.box(20, 5, 0, 10, 20, 40)))
+    plain = find_contacts(shapes, workers=workers)
+    monkeypatch.setattr(contacts, "_PAIR", contacts._pair_contacts_forked, raising=False)
+    monkeypatch.setattr(contacts, "_pair_contacts_forked", _slow_pair)
+    if workers == 1:  # serial: the pairs run in this process, so slow the finder itself
+        slow_finder = contacts._PairContacts.__call__
+
+        def call(self, i, j):
+            if (i, j) == (0, 1):
+                time.sleep(0.5)
+            return slow_finder(self, i, j)
+
+        monkeypatch.setattr(contacts._PairContacts, "__call__", call)
+    beats = []
+    rep = find_contacts(shapes, workers=workers, heartbeat=lambda: beats.append(time.monotonic()), heartbeat_s=0.05)
+    assert len(beats) >= (3 if workers > 1 else 1)
+    assert [(c.part_a, c.part_b, c.area) for c in rep.contacts] == \
+        [(c.part_a, c.part_b, c.area) for c in plain.contacts]
+    if workers == 1:
+        return
+    monkeypatch.setattr(sys.modules[__name__], "_SLOW_S", 60.0)
+
+    def stop():
+        raise _Stop("heartbeat")
+
+    t0 = time.monotonic()
+    with pytest.raises(_Stop):
+        find_contacts(shapes, workers=workers, heartbeat=stop, heartbeat_s=0.05)
+    assert time.monotonic() - t0 < 5.0
+    deadline = time.monotonic() + 5.0
+    while mp.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not mp.active_children()
 
 
 def test_contacts_found_in_forked_workers_are_the_serial_ones():
