@@ -454,9 +454,11 @@ def test_sphere_is_designed_single_key_interlocking():
     assert r.equilibrium_after and r.assemblable_after
     assert r.sequence[0] == "+x" and r.sequence[-1] == "+z"
     assert min(d["half_angle_deg"] for d in r.disassembly_after.values()) >= 3.0
-    built = [j for j in r.joints if not j.split_problems]
-    # the wedges are built locally since session 4 (8 before); 2 infeasible ones stay planar, reported
-    assert len(built) >= 10
+    # every contact a patch joint meeting its constraints: since session 11 the split rejoins the
+    # wedges its extended plane cuts (before, 3 were built locally and 1 stayed planar) and every
+    # equal rectangle is searched (before, 3 joints ended infeasible)
+    assert len(r.joints) == 12 and not [j.split_problems for j in r.joints if j.split_problems]
+    assert all(j.realisation.feasible for j in r.joints), [j.realisation.notes for j in r.joints]
     new = dict(parts) | r.parts
     v0 = sum(volume(s) for _, s in parts)
     assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
