@@ -509,7 +509,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     if mortise_tenon:
         step("the mortise-and-tenon variant")
         t0 = time.perf_counter()
-        best = _mortise_tenon_variant(best, original, seq, structure, dens, axis, g, lateral_deg, support_free, key)
+        best = _mortise_tenon_variant(best, original, seq, structure, dens, axis, g, lateral_deg, support_free, key,
+                                      workers, beat)
         times["solids"] += time.perf_counter() - t0
     best.time_s = {**times, "total": time.perf_counter() - t_start}
     return best
@@ -529,7 +530,7 @@ def _design_rank(r: DesignResult):
 
 
 def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, axis, g, lateral_deg, support_free,
-                           key) -> DesignResult:
+                           key, workers: int = 1, heartbeat=None) -> DesignResult:
     """The design's joints rebuilt as tilted mortise-and-tenon joints on the original parts (in
     the same order, so that each keeps its distance from those made before); a joint whose
     variant cannot be split stays the curved cone joint, and is reported."""
@@ -562,7 +563,7 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
         rz = replace(j.realisation, kind=f"mortise-tenon-{j.realisation.kind}")
         joints.append(replace(j, realisation=rz, half_angle_deg=0.0, axis=np.asarray(j.realisation.u, float)))
     changed = {n: s for n, s in current.items() if s is not original[n]}
-    after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None)
+    after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None, workers, heartbeat)
     force, assm, dis, goals = _verdicts(after, planar, g, seq, None, lateral_deg, support_free, key)
     return replace(best, parts=changed, joints=joints, equilibrium_after=force.equilibrium,
                    energy_after=force.relative_energy, assemblable_after=assm, disassembly_after=dis,
