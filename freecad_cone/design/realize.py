@@ -142,34 +142,110 @@ class LoopDistance:
     The vertex samples' chord error was half the sampling step, 0.01 of the assembly's size: on a
     14-brick tower 0.6 mm, more than the 0.34 mm margin of its 4.2 mm contacts, so a short contact
     between two corners of the union had no feasible joint (every first realisation of those
-    missed by the full margin). Each point is measured to the segments at its ``k`` nearest vertices
-    (a KD-tree): the edges are sampled every step, so the nearest segment has a vertex among them."""
+    missed by the full margin).
 
-    def __init__(self, loops: list[np.ndarray], region=None, k: int = 8):
+    Which segments can be nearest is worked out once per cell of a square grid over the loops'
+    plane (cells half the loops' longest segment, their sampling step on straight edges): a
+    segment whose distance from the cell's centre exceeds the nearest one's by more than the
+    cell's diagonal is nearest to no point of the cell. A cell that the loops do not cross lies on
+    one side of them, so the inside test runs once per such cell, and per point only in the cells
+    the loops cross. The realiser measures ~50 points of slightly different joints ~10³ times per
+    joint: this replaced a KD query of each point's 8 nearest vertices (the segments at them)
+    and an inside test of every point, the same distances to the bit (the same per-segment
+    arithmetic; the nearest segment is among both sets), 20 % of a 2D joint's realisation time.
+    Points off the grid (two cells beyond the loops' box) are measured to every segment."""
+
+    def __init__(self, loops: list[np.ndarray], region=None, cell: float | None = None):
         self.region = region
         starts = [np.asarray(lp, float) for lp in loops if len(lp) > 1]
         self.a = np.vstack(starts)
         self.b = np.vstack([np.roll(lp, -1, axis=0) for lp in starts])
-        first = np.cumsum([0] + [len(lp) for lp in starts])
-        # the segment that ends at each vertex (the previous one in its loop)
-        self.prev = np.concatenate([np.roll(np.arange(f, f + len(lp)), 1) for f, lp in zip(first, starts)])
         self.ab = self.b - self.a
         self.ab2 = np.maximum(np.einsum("ij,ij->i", self.ab, self.ab), 1e-300)
-        self.tree = cKDTree(self.a)
-        self.k = min(k, len(self.a))
+        # the loops' plane: any orthonormal pair in it (a point's offset from the plane adds the same
+        # to every segment's squared distance, so it does not change which segment is nearest)
+        self._origin = self.a.mean(axis=0)
+        self._plane = np.linalg.svd(self.a - self._origin, full_matrices=False)[2][:2].T  # (3, 2)
+        a2, b2 = (self.a - self._origin) @ self._plane, (self.b - self._origin) @ self._plane
+        self._a2, self._ab2d = a2, b2 - a2
+        self._ab2d2 = np.maximum(np.einsum("ij,ij->i", self._ab2d, self._ab2d), 1e-300)
+        ends = np.vstack([a2, b2])
+        lengths = np.sqrt(self.ab2)
+        # half the loops' sampling step on straight edges (curved ones are sampled finer)
+        size = float(np.ptp(ends, axis=0).max())
+        self.cell = float(cell) if cell else max(0.5 * float(np.max(lengths)), size / 128, 1e-12)
+        self._lo = ends.min(axis=0) - 2 * self.cell
+        self._shape = np.ceil((ends.max(axis=0) + 2 * self.cell - self._lo) / self.cell).astype(np.intp) + 1
+        grid = np.meshgrid(np.arange(self._shape[0]), np.arange(self._shape[1]), indexing="ij")
+        self._start, self._count, self._flat, self._side = self._cells(np.stack(grid, -1).reshape(-1, 2))
+
+    def _cells(self, cells: np.ndarray):
+        """Per cell (rows of (i, j), in order): where its candidate segments begin in the flat list,
+        how many, the list, and its side (1 inside, 0 outside, 2 crossed by the loops)."""
+        half = 0.5 * math.sqrt(2.0) * self.cell
+        start, count, flat, sides = [], [], [], []
+        offset = 0
+        for chunk in np.array_split(cells, max(1, len(cells) * len(self.a) // 200_000 + 1)):
+            centres = self._lo + (chunk + 0.5) * self.cell
+            rel = centres[:, None, :] - self._a2[None]
+            t = np.minimum(np.maximum(np.einsum("ijk,jk->ij", rel, self._ab2d) / self._ab2d2, 0.0), 1.0)
+            off = rel - t[..., None] * self._ab2d[None]
+            dc = np.sqrt(np.einsum("ijk,ijk->ij", off, off))  # (cells, segments), from the centres
+            dmin = dc.min(axis=1)
+            # the segment nearest to a point of the cell is at most dmin + half from it, and every
+            # segment at least its centre's distance − half (a little room for rounding)
+            cell_of, seg = np.nonzero(dc <= (dmin + 2 * half)[:, None] * (1 + 1e-12) + 1e-12 * self.cell)
+            side = np.full(len(chunk), 2, dtype=np.int8)
+            clear = dmin > half * (1 + 1e-9)
+            if self.region is not None and clear.any():
+                side[clear] = self.region.inside(self._origin + centres[clear] @ self._plane.T).astype(np.int8)
+            start.append(offset + np.searchsorted(cell_of, np.arange(len(chunk))))
+            count.append(np.bincount(cell_of, minlength=len(chunk)))
+            flat.append(seg)
+            sides.append(side)
+            offset += len(seg)
+        return np.concatenate(start), np.concatenate(count), np.concatenate(flat), np.concatenate(sides)
+
+    def _cells_of(self, p: np.ndarray) -> np.ndarray:
+        """Each point's cell (its index in the flat grid; −1 off the grid)."""
+        ij = np.floor(((p - self._origin) @ self._plane - self._lo) / self.cell).astype(np.intp)
+        flat = ij[:, 0] * self._shape[1] + ij[:, 1]
+        if ij.min() >= 0 and (ij < self._shape).all():
+            return flat
+        return np.where(np.all((ij >= 0) & (ij < self._shape), axis=1), flat, -1)
+
+    def _nearest(self, p: np.ndarray, seg: np.ndarray, count: np.ndarray) -> np.ndarray:
+        """Distance of each point to the nearest of its ``count`` segments (``seg``, point by point)."""
+        rel, ab = np.repeat(p, count, axis=0) - self.a[seg], self.ab[seg]
+        # np.clip's own cost is most of this line's; maximum/minimum give the same values
+        t = np.minimum(np.maximum(np.einsum("ij,ij->i", rel, ab) / self.ab2[seg], 0.0), 1.0)
+        off = rel - t[:, None] * ab
+        return np.sqrt(np.minimum.reduceat(np.einsum("ij,ij->i", off, off), np.cumsum(count) - count))
 
     def __call__(self, p) -> np.ndarray:
         p = np.atleast_2d(np.asarray(p, float))
-        _, idx = self.tree.query(p, k=self.k)
-        idx = np.asarray(idx).reshape(len(p), -1)
-        segs = np.hstack([idx, self.prev[idx]])
-        rel, ab = p[:, None, :] - self.a[segs], self.ab[segs]
-        t = np.clip(np.einsum("ijk,ijk->ij", rel, ab) / self.ab2[segs], 0.0, 1.0)
-        off = rel - t[..., None] * ab
-        d = np.sqrt(np.min(np.einsum("ijk,ijk->ij", off, off), axis=1))
-        if self.region is not None:
-            d = np.where(self.region.inside(p), d, -d)
-        return d
+        rows = self._cells_of(p)
+        if rows.min() < 0:  # off the grid (far outside the loops): to every segment
+            off = rows < 0
+            d = np.empty(len(p))
+            d[~off] = self(p[~off]) if not off.all() else []
+            n = len(self.a)
+            d[off] = far = self._nearest(p[off], np.tile(np.arange(n), int(off.sum())), np.full(int(off.sum()), n))
+            if self.region is not None:
+                d[off] = np.where(self.region.inside(p[off]), far, -far)
+            return d
+        count = self._count[rows]
+        ends = np.cumsum(count)
+        d = self._nearest(p, self._flat[np.repeat(self._start[rows] - (ends - count), count) + np.arange(ends[-1])],
+                          count)
+        if self.region is None:
+            return d
+        side = self._side[rows]
+        inside = side == 1
+        check = (side == 2) & (d != 0.0)  # on the loops (the joint's ends) the sign is moot
+        if check.any():
+            inside[check] = self.region.inside(p[check])
+        return np.where(inside, d, -d)
 
 
 class MeshDistance:

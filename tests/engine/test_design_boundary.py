@@ -48,6 +48,29 @@ def test_loop_distance_is_exact_where_vertex_samples_lose_the_short_contacts_mar
     assert sampled(p)[0] < 0.34
 
 
+def test_loop_distance_cells_give_every_segments_nearest_on_and_off_the_grid():
+    """The per-cell candidate segments hold each point's nearest segment: the distances equal the
+    brute force over every segment, near a curved section (a cylinder on a box: segments of two
+    lengths), inside, outside and far off the grid (more than two cells beyond the loops)."""
+    import cadquery as cq
+
+    cyl = cq.Solid.makeCylinder(6.0, 10.0, cq.Vector(10, 0, 10), cq.Vector(0, 1, 0))
+    union = cq.Solid.makeBox(20.0, 10.0, 10.0).fuse(cyl).clean().wrapped
+    loops = section_loops(union, (10.0, 5.0, 5.0), (0.0, 1.0, 0.0), 1.0)
+    region = PlanarRegion(loops, (1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    exact = LoopDistance(loops, region)
+    rng = np.random.default_rng(11)
+    near = np.column_stack([rng.uniform(-2, 22, 600), np.full(600, 5.0), rng.uniform(-2, 18, 600)])
+    far = np.column_stack([rng.uniform(-60, 80, 200), rng.uniform(0, 10, 200), rng.uniform(-60, 80, 200)])
+    pts = np.vstack([near, far])
+    got = exact(pts)
+    want = np.array([_segment_distance(p, loops) for p in pts])
+    np.testing.assert_allclose(np.abs(got), want, rtol=0, atol=1e-12)  # the far ones off the plane too
+    assert np.all((got[:600] < 0) == ~region.inside(near))
+    assert np.all(got[600:][np.abs(far[:, 0] - 10) > 20] < 0)  # outside the union
+    assert np.sum(exact._cells_of(far) < 0) > 100  # and most of them off the grid
+
+
 def test_curved_edges_are_sampled_finer_than_lines():
     import cadquery as cq
 
