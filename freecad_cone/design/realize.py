@@ -153,7 +153,12 @@ class LoopDistance:
     joint: this replaced a KD query of each point's 8 nearest vertices (the segments at them)
     and an inside test of every point, the same distances to the bit (the same per-segment
     arithmetic; the nearest segment is among both sets), 20 % of a 2D joint's realisation time.
-    Points off the grid (two cells beyond the loops' box) are measured to every segment."""
+    The cells are worked out by tiles of TILE × TILE, when a point first falls in one (a 14-brick
+    tower's section has ~5000 cells, of which a joint's points visit a few tiles; all of them
+    took 0.85 s of its design). Points off the grid (two cells beyond the loops' box) are
+    measured to every segment."""
+
+    TILE = 8
 
     def __init__(self, loops: list[np.ndarray], region=None, cell: float | None = None):
         self.region = region
@@ -176,8 +181,11 @@ class LoopDistance:
         self.cell = float(cell) if cell else max(0.5 * float(np.max(lengths)), size / 128, 1e-12)
         self._lo = ends.min(axis=0) - 2 * self.cell
         self._shape = np.ceil((ends.max(axis=0) + 2 * self.cell - self._lo) / self.cell).astype(np.intp) + 1
-        grid = np.meshgrid(np.arange(self._shape[0]), np.arange(self._shape[1]), indexing="ij")
-        self._start, self._count, self._flat, self._side = self._cells(np.stack(grid, -1).reshape(-1, 2))
+        # the cells are worked out a tile at a time, when a point first falls in the tile: the
+        # realiser's points stay near one contact of a section that may be a tall tower's
+        self._row = np.full(int(np.prod(self._shape)), -1, dtype=np.intp)  # cell → its entry below
+        self._start = self._count = self._flat = np.zeros(0, dtype=np.intp)
+        self._side = np.zeros(0, dtype=np.int8)
 
     def _cells(self, cells: np.ndarray):
         """Per cell (rows of (i, j), in order): where its candidate segments begin in the flat list,
@@ -187,14 +195,18 @@ class LoopDistance:
         offset = 0
         for chunk in np.array_split(cells, max(1, len(cells) * len(self.a) // 200_000 + 1)):
             centres = self._lo + (chunk + 0.5) * self.cell
-            rel = centres[:, None, :] - self._a2[None]
-            t = np.minimum(np.maximum(np.einsum("ijk,jk->ij", rel, self._ab2d) / self._ab2d2, 0.0), 1.0)
-            off = rel - t[..., None] * self._ab2d[None]
-            dc = np.sqrt(np.einsum("ijk,ijk->ij", off, off))  # (cells, segments), from the centres
+            # only the segments that can be a candidate of one of these cells: within the nearest's
+            # distance from the cells' middle plus twice their spread and twice the half diagonal
+            mid = centres.mean(axis=0)
+            spread = float(np.max(np.linalg.norm(centres - mid, axis=1)))
+            dm = self._to_segments(mid[None], np.arange(len(self.a)))[0]
+            near = np.flatnonzero(dm <= (dm.min() + 2 * spread + 2 * half) * (1 + 1e-12) + 1e-12 * self.cell)
+            dc = self._to_segments(centres, near)  # (cells, near segments), from the centres
             dmin = dc.min(axis=1)
             # the segment nearest to a point of the cell is at most dmin + half from it, and every
             # segment at least its centre's distance − half (a little room for rounding)
             cell_of, seg = np.nonzero(dc <= (dmin + 2 * half)[:, None] * (1 + 1e-12) + 1e-12 * self.cell)
+            seg = near[seg]
             side = np.full(len(chunk), 2, dtype=np.int8)
             clear = dmin > half * (1 + 1e-9)
             if self.region is not None and clear.any():
@@ -206,13 +218,36 @@ class LoopDistance:
             offset += len(seg)
         return np.concatenate(start), np.concatenate(count), np.concatenate(flat), np.concatenate(sides)
 
+    def _to_segments(self, q: np.ndarray, segs: np.ndarray) -> np.ndarray:
+        """(points, segments) distances in the loops' plane (``q`` in its coordinates)."""
+        rel = q[:, None, :] - self._a2[segs][None]
+        ab = self._ab2d[segs]
+        t = np.minimum(np.maximum(np.einsum("ijk,jk->ij", rel, ab) / self._ab2d2[segs], 0.0), 1.0)
+        off = rel - t[..., None] * ab[None]
+        return np.sqrt(np.einsum("ijk,ijk->ij", off, off))
+
     def _cells_of(self, p: np.ndarray) -> np.ndarray:
-        """Each point's cell (its index in the flat grid; −1 off the grid)."""
+        """Each point's cell (its entry in the per-cell lists; −1 off the grid), its tile of
+        TILE × TILE cells worked out first if need be."""
         ij = np.floor(((p - self._origin) @ self._plane - self._lo) / self.cell).astype(np.intp)
-        flat = ij[:, 0] * self._shape[1] + ij[:, 1]
-        if ij.min() >= 0 and (ij < self._shape).all():
-            return flat
-        return np.where(np.all((ij >= 0) & (ij < self._shape), axis=1), flat, -1)
+        on = ij.min() >= 0 and (ij < self._shape).all()
+        if not on:
+            inside = np.all((ij >= 0) & (ij < self._shape), axis=1)
+            ij = np.where(inside[:, None], ij, 0)
+        rows = self._row[ij[:, 0] * self._shape[1] + ij[:, 1]]
+        if rows.min() < 0:
+            for ti, tj in np.unique(ij[rows < 0] // self.TILE, axis=0):
+                i, j = np.meshgrid(np.arange(ti * self.TILE, min((ti + 1) * self.TILE, self._shape[0])),
+                                   np.arange(tj * self.TILE, min((tj + 1) * self.TILE, self._shape[1])), indexing="ij")
+                cells = np.column_stack([i.ravel(), j.ravel()])
+                start, count, flat, side = self._cells(cells)
+                self._row[cells[:, 0] * self._shape[1] + cells[:, 1]] = len(self._start) + np.arange(len(cells))
+                self._start = np.concatenate([self._start, len(self._flat) + start])
+                self._count = np.concatenate([self._count, count])
+                self._flat = np.concatenate([self._flat, flat])
+                self._side = np.concatenate([self._side, side])
+            rows = self._row[ij[:, 0] * self._shape[1] + ij[:, 1]]
+        return rows if on else np.where(inside, rows, -1)
 
     def _nearest(self, p: np.ndarray, seg: np.ndarray, count: np.ndarray) -> np.ndarray:
         """Distance of each point to the nearest of its ``count`` segments (``seg``, point by point)."""
