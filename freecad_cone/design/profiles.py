@@ -74,16 +74,7 @@ class PlanarFrame:
 
     @classmethod
     def from_contact(cls, p1, p2, u, prism_axis) -> PlanarFrame:
-        p1, p2 = np.asarray(p1, float), np.asarray(p2, float)
-        e3, ey = _unit(prism_axis), _unit(u)
-        d = p2 - p1
-        if abs(ey @ e3) > 1e-9 or abs(d @ e3) > 1e-9 * max(1.0, np.linalg.norm(d)):
-            raise ValueError("u and the contact must lie in the plane normal to the prism axis")
-        ez = e3 if _cross(ey, e3) @ d > 0 else -e3
-        ex = _cross(ey, ez)
-        if d @ ex <= 1e-9 * np.linalg.norm(d):
-            raise ValueError("the principal direction u is parallel to the contact: no height field")
-        return cls(p1, ex, ey, ez)
+        return ContactFrames(p1, p2, prism_axis).frame(u)
 
     def to_local(self, p) -> np.ndarray:
         q = np.asarray(p, float) - self.origin
@@ -92,6 +83,33 @@ class PlanarFrame:
     def to_world(self, x, y, z=0.0) -> np.ndarray:
         x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
         return self.origin + x[..., None] * self.ex + y[..., None] * self.ey + z[..., None] * self.ez
+
+
+class ContactFrames:
+    """:meth:`PlanarFrame.from_contact` and :meth:`PlanarProfile.from_contact` for one contact
+    and many principal directions u, what depends on the contact alone worked out once (the
+    realiser builds ~10³ profiles per contact; the same arithmetic, so the same frames)."""
+
+    def __init__(self, p1, p2, prism_axis):
+        self.p1, p2 = np.asarray(p1, float), np.asarray(p2, float)
+        self.e3 = _unit(prism_axis)
+        self.d = p2 - self.p1
+        self.length = np.linalg.norm(self.d)
+        self.in_plane = not abs(self.d @ self.e3) > 1e-9 * max(1.0, self.length)
+
+    def frame(self, u) -> PlanarFrame:
+        e3, ey, d = self.e3, _unit(u), self.d
+        if abs(ey @ e3) > 1e-9 or not self.in_plane:
+            raise ValueError("u and the contact must lie in the plane normal to the prism axis")
+        ez = e3 if _cross(ey, e3) @ d > 0 else -e3
+        ex = _cross(ey, ez)
+        if d @ ex <= 1e-9 * self.length:
+            raise ValueError("the principal direction u is parallel to the contact: no height field")
+        return PlanarFrame(self.p1, ex, ey, ez)
+
+    def profile(self, u, kind: str, params, ends: str = "natural") -> PlanarProfile:
+        fr = self.frame(u)
+        return PlanarProfile(fr, float(self.d @ fr.ex), float(self.d @ fr.ey), kind, params, ends)
 
 
 def control_points(kind: str, params, a: float) -> tuple[np.ndarray, np.ndarray]:
@@ -108,10 +126,9 @@ def control_points(kind: str, params, a: float) -> tuple[np.ndarray, np.ndarray]
         hs = [0.0, 0.0, h1, -h2, 0.0, 0.0]
     else:
         raise ValueError(f"unknown joint type {kind!r}")
-    xs = np.array(xs)
-    if np.any(np.diff(xs) <= 1e-12 * a):
-        raise ValueError(f"control points not strictly increasing: {xs.tolist()} (widths out of bounds)")
-    return xs, np.array(hs)
+    if any(x1 - x0 <= 1e-12 * a for x0, x1 in zip(xs, xs[1:])):
+        raise ValueError(f"control points not strictly increasing: {xs} (widths out of bounds)")
+    return np.array(xs), np.array(hs)
 
 
 def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
@@ -169,7 +186,7 @@ class CubicPieces:
 
     def _piece(self, xq):
         xq = np.asarray(xq, float)
-        i = np.clip(np.searchsorted(self.x, xq, side="right") - 1, 0, len(self.c) - 1)
+        i = np.minimum(np.maximum(np.searchsorted(self.x, xq, side="right") - 1, 0), len(self.c) - 1)
         return i, xq - self.x[i]
 
     def __call__(self, xq, nu: int = 0):
@@ -180,7 +197,7 @@ class CubicPieces:
     def values_and_slopes(self, xq) -> tuple[np.ndarray, np.ndarray]:
         """y and y' at xq (one piece lookup for both)."""
         i, t = self._piece(xq)
-        c0, c1, c2, c3 = np.moveaxis(self.c[i], -1, 0)
+        c0, c1, c2, c3 = self.c[i].T if t.ndim == 1 else np.moveaxis(self.c[i], -1, 0)
         return self._eval(c0, c1, c2, c3, t, 0), self._eval(c0, c1, c2, c3, t, 1)
 
     @staticmethod
@@ -242,9 +259,7 @@ class PlanarProfile:
 
     @classmethod
     def from_contact(cls, p1, p2, u, prism_axis, kind: str, params, ends: str = "natural") -> PlanarProfile:
-        fr = PlanarFrame.from_contact(p1, p2, u, prism_axis)
-        a, b, _ = fr.to_local(p2)
-        return cls(fr, float(a), float(b), kind, params, ends)
+        return ContactFrames(p1, p2, prism_axis).profile(u, kind, params, ends)
 
     # --- the curve in the local frame -------------------------------------------------------
     @property

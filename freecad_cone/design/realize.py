@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.optimize import linprog, minimize
@@ -40,7 +41,7 @@ from ..motion.cones import SAMPLES_2D, SAMPLES_3D, generalized_normals, planar_g
 from ..motion.equilibrium import StaticSystem
 from .cone_projection import ConeDistances
 from .kinematic import SiteCone
-from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, PlanarProfile, inscribed_rectangle
+from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, ContactFrames, PlanarProfile, inscribed_rectangle
 
 MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
@@ -383,11 +384,14 @@ class PlanarSite:
     depth_a: float  # extent of the union below the contact line (along −n̂)
     depth_b: float
 
+    @cached_property
+    def frames(self) -> ContactFrames:
+        return ContactFrames(self.p1, self.p2, self.prism_axis)
+
 
 def planar_profile(ps: PlanarSite, tilt: float, kind: str, params) -> PlanarProfile:
     u = math.cos(tilt) * ps.normal + math.sin(tilt) * ps.tangent
-    p1, p2 = ps.p1, ps.p2
-    return PlanarProfile.from_contact(p1, p2, u, ps.prism_axis, kind, params, ends="clamped")
+    return ps.frames.profile(u, kind, params, ends="clamped")
 
 
 def _profile_samples(profile: PlanarProfile, steps: np.ndarray):
