@@ -187,12 +187,13 @@ class LoopDistance:
         self._row = np.full(int(np.prod(self._shape)), -1, dtype=np.intp)  # cell → its entry below
         self._start = self._count = self._flat = np.zeros(0, dtype=np.intp)
         self._side = np.zeros(0, dtype=np.int8)
+        self._low = np.zeros(0)
 
     def _cells(self, cells: np.ndarray):
         """Per cell (rows of (i, j), in order): where its candidate segments begin in the flat list,
         how many, the list, and its side (1 inside, 0 outside, 2 crossed by the loops)."""
         half = 0.5 * math.sqrt(2.0) * self.cell
-        start, count, flat, sides = [], [], [], []
+        start, count, flat, sides, lows = [], [], [], [], []
         offset = 0
         for chunk in np.array_split(cells, max(1, len(cells) * len(self.a) // 200_000 + 1)):
             centres = self._lo + (chunk + 0.5) * self.cell
@@ -212,12 +213,18 @@ class LoopDistance:
             clear = dmin > half * (1 + 1e-9)
             if self.region is not None and clear.any():
                 side[clear] = self.region.inside(self._origin + centres[clear] @ self._plane.T).astype(np.int8)
+            # no point of the cell is nearer to the loops than this (signed: only inside ones)
+            low = np.maximum(dmin - half, 0.0) * (1 - 1e-9) - 1e-12 * self.cell
+            if self.region is not None:
+                low = np.where(side == 1, low, -np.inf)
             start.append(offset + np.searchsorted(cell_of, np.arange(len(chunk))))
             count.append(np.bincount(cell_of, minlength=len(chunk)))
             flat.append(seg)
             sides.append(side)
+            lows.append(low)
             offset += len(seg)
-        return np.concatenate(start), np.concatenate(count), np.concatenate(flat), np.concatenate(sides)
+        return (np.concatenate(start), np.concatenate(count), np.concatenate(flat), np.concatenate(sides),
+                np.concatenate(lows))
 
     def _to_segments(self, q: np.ndarray, segs: np.ndarray) -> np.ndarray:
         """(points, segments) distances in the loops' plane (``q`` in its coordinates)."""
@@ -241,12 +248,13 @@ class LoopDistance:
                 i, j = np.meshgrid(np.arange(ti * self.TILE, min((ti + 1) * self.TILE, self._shape[0])),
                                    np.arange(tj * self.TILE, min((tj + 1) * self.TILE, self._shape[1])), indexing="ij")
                 cells = np.column_stack([i.ravel(), j.ravel()])
-                start, count, flat, side = self._cells(cells)
+                start, count, flat, side, low = self._cells(cells)
                 self._row[cells[:, 0] * self._shape[1] + cells[:, 1]] = len(self._start) + np.arange(len(cells))
                 self._start = np.concatenate([self._start, len(self._flat) + start])
                 self._count = np.concatenate([self._count, count])
                 self._flat = np.concatenate([self._flat, flat])
                 self._side = np.concatenate([self._side, side])
+                self._low = np.concatenate([self._low, low])
             rows = self._row[ij[:, 0] * self._shape[1] + ij[:, 1]]
         return rows if on else np.where(inside, rows, -1)
 
@@ -260,11 +268,13 @@ class LoopDistance:
 
     def __call__(self, p) -> np.ndarray:
         p = np.atleast_2d(np.asarray(p, float))
-        rows = self._cells_of(p)
+        return self._signed(p, self._cells_of(p))
+
+    def _signed(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
         if rows.min() < 0:  # off the grid (far outside the loops): to every segment
             off = rows < 0
             d = np.empty(len(p))
-            d[~off] = self(p[~off]) if not off.all() else []
+            d[~off] = self._signed(p[~off], rows[~off]) if not off.all() else []
             n = len(self.a)
             d[off] = far = self._nearest(p[off], np.tile(np.arange(n), int(off.sum())), np.full(int(off.sum()), n))
             if self.region is not None:
@@ -283,6 +293,20 @@ class LoopDistance:
             inside[check] = self.region.inside(p[check])
         return np.where(inside, d, -d)
 
+    def shortfall(self, p, need) -> np.ndarray:
+        """max(need − distance, 0) per point: ``np.maximum(need - self(p), 0.0)`` to the bit, the
+        distance worked out only where the point's cell may be nearer than ``need`` (the realiser's
+        margin: most of a joint's points lie well inside)."""
+        p = np.atleast_2d(np.asarray(p, float))
+        need = np.broadcast_to(np.asarray(need, float), (len(p),))
+        rows = self._cells_of(p)
+        if rows.min() < 0:
+            return np.maximum(need - self._signed(p, rows), 0.0)
+        out = np.zeros(len(p))
+        todo = self._low[rows] < need
+        if todo.any():
+            out[todo] = np.maximum(need[todo] - self._signed(p[todo], rows[todo]), 0.0)
+        return out
 
 class MeshDistance:
     """Distance to a closed surface given as small triangles (:func:`boundary.surface_triangles`),
@@ -490,8 +514,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         # the end (the end itself lies on the union's boundary)
         need = np.minimum(margin, END_CLEARANCE * np.minimum(xs, prof.a - xs))
         need[(xs > ctrl[1]) & (xs < ctrl[-2])] = margin
-        d = ps.boundary(pts)
-        viol += float(np.sum(np.maximum(need - d, 0.0) ** 2)) / span ** 2
+        viol += float(np.sum(ps.boundary.shortfall(pts, need) ** 2)) / span ** 2
         ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
         aim = viol
         if alpha_deg is not None:

@@ -69,6 +69,13 @@ def test_loop_distance_cells_give_every_segments_nearest_on_and_off_the_grid():
     assert np.all((got[:600] < 0) == ~region.inside(near))
     assert np.all(got[600:][np.abs(far[:, 0] - 10) > 20] < 0)  # outside the union
     assert np.sum(exact._cells_of(far) < 0) > 100  # and most of them off the grid
+    # the realiser's margin shortfall skips the points whose cell is farther inside than the margin
+    need = rng.uniform(0.0, 3.0, len(pts))
+    fresh = LoopDistance(loops, region)
+    short = fresh.shortfall(pts[:600], need[:600])
+    assert np.array_equal(short, np.maximum(need[:600] - got[:600], 0.0))
+    assert np.count_nonzero(short == 0) > 100 and np.count_nonzero(short > 0) > 100
+    assert np.array_equal(fresh.shortfall(pts, need), np.maximum(need - got, 0.0))  # off the grid too
 
 
 def test_curved_edges_are_sampled_finer_than_lines():
