@@ -105,7 +105,7 @@ class PlanarRegion:
         x, y = p @ self.e1, p @ self.e2
         band = np.searchsorted(self.levels, y, side="right") - 1
         valid = (band >= 0) & (band < len(self.levels) - 1)
-        band = np.clip(band, 0, len(self.levels) - 1)
+        band = np.minimum(np.maximum(band, 0), len(self.levels) - 1)  # np.clip's own cost is most of it
         xi = self.c[band] + y[:, None] * self.s[band]
         return valid & (np.count_nonzero(x[:, None] < xi, axis=1) % 2 == 1)
 

@@ -25,6 +25,7 @@ so the distance does not depend on which λ reached it.
 from __future__ import annotations
 
 import contextlib
+import functools
 
 import numpy as np
 from scipy.optimize import nnls
@@ -33,6 +34,13 @@ from scipy.optimize import nnls
 KKT_TOL = 1e-11
 #: batched Lawson–Hanson steps per dimension of the space before a row goes to nnls
 STEPS_PER_DIMENSION = 4
+
+
+@functools.lru_cache(maxsize=16)
+def _eye(p: int) -> np.ndarray:
+    e = np.eye(p)
+    e.flags.writeable = False
+    return e
 
 
 def _worth_a_step(rows: int, d: int, m: int) -> bool:
@@ -112,9 +120,9 @@ class ConeDistances:
                 xs, zs, ns = xl[step], zl[step], neg[step]
                 with np.errstate(divide="ignore", invalid="ignore"):
                     ratio = np.where(ns, xs / (xs - zs), np.inf)
-                ratio = np.nan_to_num(ratio, nan=0.0, posinf=np.inf)
+                ratio[np.isnan(ratio)] = 0.0  # np.nan_to_num(nan=0, posinf=inf): −inf cannot occur (x ≥ 0 ≥ z)
                 first = np.argmin(ratio, axis=1)
-                t = np.clip(ratio[np.arange(len(first)), first], 0.0, 1.0)[:, None]
+                t = np.minimum(np.maximum(ratio[np.arange(len(first)), first], 0.0), 1.0)[:, None]
                 xs = xs + t * (zs - xs)
                 gone = (xs <= 0.0) & u[step]
                 gone[np.arange(len(first)), first] = True
@@ -148,7 +156,7 @@ class ConeDistances:
         k, p = idx.shape
         cols = a.T[idx] * used[:, :, None]  # (k, p, d): the passive columns, zero padding
         gram = cols @ cols.transpose(0, 2, 1)  # (k, p, p)
-        gram += np.eye(p)[None] * (~used)[:, :, None]  # identity on the padding: λ = 0 there
+        gram += _eye(p)[None] * (~used)[:, :, None]  # identity on the padding: λ = 0 there
         rhs = np.einsum("kpd,kd->kp", cols, faces)
         try:
             lam = np.linalg.solve(gram, rhs[:, :, None])[:, :, 0]

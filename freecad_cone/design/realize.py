@@ -340,7 +340,7 @@ class MeshDistance:
         h = np.einsum("nkd,nkd->nk", rel[:, :, 0], self.normals[idx])
         inside = np.all(np.einsum("nkjd,nkjd->nkj", rel, self.inward[idx]) >= 0.0, axis=2)
         e = self.edges[idx]
-        t = np.clip(np.einsum("nkjd,nkjd->nkj", rel, e) / self.edges2[idx], 0.0, 1.0)
+        t = np.minimum(np.maximum(np.einsum("nkjd,nkjd->nkj", rel, e) / self.edges2[idx], 0.0), 1.0)
         off = rel - t[..., None] * e
         d2 = np.min(np.einsum("nkjd,nkjd->nkj", off, off), axis=2)
         d = np.sqrt(np.min(np.where(inside, np.minimum(h * h, d2), d2), axis=1))
@@ -746,13 +746,13 @@ def _patch_evaluator(rectangle, objective, ps, system, direction, alpha_deg, n_s
         pts, nrm = patch.point(S, T), patch.normal(S, T)
         viol = 0.0
         d = ps.boundary(pts[inner])  # the border lies on the contact's edge, where the margin does not apply
-        viol += float(np.sum(np.clip(margin - d, 0, None) ** 2)) / span ** 2
+        viol += float(np.sum(np.maximum(margin - d, 0.0) ** 2)) / span ** 2
         ee = patch.u if e is None else e
         aim = viol
         if alpha_deg is not None:
             ne = nrm @ ee
-            viol += float(np.sum(np.clip(sin_a - ne, 0, None) ** 2))
-            aim += float(np.sum(np.clip(sin_aim - ne, 0, None) ** 2))
+            viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
+            aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
         rows = np.vstack([generalized_normals(pts, nrm, system.ref, system.scale), flat_rows])
         dist = objective(rows)
         return dist + PENALTY * aim + SHARPNESS * _sharpness(nrm, ee, ps.normal), (patch, pts, nrm, rows, dist, viol)

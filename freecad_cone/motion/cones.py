@@ -44,7 +44,10 @@ def planar_generalized_normals(points, normals, basis, ref=(0.0, 0.0, 0.0), scal
     p = ((np.atleast_2d(np.asarray(points, float)) - np.asarray(ref, float)) / scale) @ e12
     n = np.atleast_2d(np.asarray(normals, float)) @ e12
     # (p × n)·e3 of the in-plane components; the components along e3 add nothing, as e3 × e3 = 0
-    return np.column_stack([n, p[:, 0] * n[:, 1] - p[:, 1] * n[:, 0]])
+    out = np.empty((len(n), 3))
+    out[:, :2] = n
+    out[:, 2] = p[:, 0] * n[:, 1] - p[:, 1] * n[:, 0]
+    return out
 
 
 def farthest_point_subset(features: np.ndarray, k: int) -> np.ndarray:
