@@ -146,22 +146,26 @@ class LoopDistance:
     missed by the full margin).
 
     Which segments can be nearest is worked out once per cell of a square grid over the loops'
-    plane (cells half the loops' longest segment, their sampling step on straight edges): a
-    segment whose distance from the cell's centre exceeds the nearest one's by more than the
-    cell's diagonal is nearest to no point of the cell. A cell that the loops do not cross lies on
-    one side of them, so the inside test runs once per such cell, and per point only in the cells
-    the loops cross. The realiser measures ~50 points of slightly different joints ~10³ times per
-    joint: this replaced a KD query of each point's 8 nearest vertices (the segments at them)
-    and an inside test of every point, the same distances to the bit (the same per-segment
-    arithmetic; the nearest segment is among both sets), 20 % of a 2D joint's realisation time.
-    The cells are worked out by tiles of TILE × TILE, when a point first falls in one (a 14-brick
-    tower's section has ~5000 cells, of which a joint's points visit a few tiles; all of them
-    took 0.85 s of its design). Points off the grid (two cells beyond the loops' box) are
-    measured to every segment."""
+    plane: a segment whose distance from the cell's centre exceeds the nearest one's by more than
+    the cell's diagonal is nearest to no point of the cell. Cells are half the loops' sampling
+    step on straight edges (the 90th percentile of the segments' lengths), at least 1/128 of the
+    loops' extent. A cell that the loops do not cross lies on one side of them, so the inside test
+    runs once per such cell, and per point only in the cells the loops cross. The cells are worked
+    out by tiles of TILE × TILE, when a point first falls in one (a 14-brick tower's section has
+    ~5000 cells, of which a joint's points visit a few tiles; all of them took 0.85 s of its
+    design). Points off the grid (two cells beyond the loops' box) are measured to every segment.
+
+    Until session 12 each point was measured to the segments at its 8 nearest vertices (a KD
+    query) and tested inside one by one. This gives the same distances to the bit wherever that
+    query held the nearest segment (the same arithmetic per segment; every bench design is the
+    same to the bit), is exact where it did not, and took a fifth off a 2D joint's realisation.
+    :meth:`shortfall` skips the points that lie well inside. A point exactly on the loops gets
+    −0.0 or 0.0 whichever side its cell's test would give."""
 
     TILE = 8
+    CROSSED, OUTSIDE, INSIDE = 2, 0, 1  # a cell's side
 
-    def __init__(self, loops: list[np.ndarray], region=None, cell: float | None = None):
+    def __init__(self, loops: list[np.ndarray], region=None):
         self.region = region
         starts = [np.asarray(lp, float) for lp in loops if len(lp) > 1]
         self.a = np.vstack(starts)
@@ -171,92 +175,100 @@ class LoopDistance:
         # the loops' plane: any orthonormal pair in it (a point's offset from the plane adds the same
         # to every segment's squared distance, so it does not change which segment is nearest)
         self._origin = self.a.mean(axis=0)
-        self._plane = np.linalg.svd(self.a - self._origin, full_matrices=False)[2][:2].T  # (3, 2)
-        a2, b2 = (self.a - self._origin) @ self._plane, (self.b - self._origin) @ self._plane
-        self._a2, self._ab2d = a2, b2 - a2
-        self._ab2d2 = np.maximum(np.einsum("ij,ij->i", self._ab2d, self._ab2d), 1e-300)
-        ends = np.vstack([a2, b2])
-        lengths = np.sqrt(self.ab2)
-        # half the loops' sampling step on straight edges (curved ones are sampled finer)
+        vt = np.linalg.svd(self.a - self._origin, full_matrices=False)[2]
+        self._plane = vt[:2].T  # (3, 2)
+        a_uv, b_uv = (self.a - self._origin) @ self._plane, (self.b - self._origin) @ self._plane
+        self._a_uv, self._ab_uv = a_uv, b_uv - a_uv
+        self._ab_uv2 = np.maximum(np.einsum("ij,ij->i", self._ab_uv, self._ab_uv), 1e-300)
+        ends = np.vstack([a_uv, b_uv])
         size = float(np.ptp(ends, axis=0).max())
-        self.cell = float(cell) if cell else max(0.5 * float(np.max(lengths)), size / 128, 1e-12)
-        self._lo = ends.min(axis=0) - 2 * self.cell
-        self._shape = np.ceil((ends.max(axis=0) + 2 * self.cell - self._lo) / self.cell).astype(np.intp) + 1
-        # the cells are worked out a tile at a time, when a point first falls in the tile: the
-        # realiser's points stay near one contact of a section that may be a tall tower's
-        self._row = np.full(int(np.prod(self._shape)), -1, dtype=np.intp)  # cell → its entry below
-        self._start = self._count = self._flat = np.zeros(0, dtype=np.intp)
+        # what the bounds in the plane leave for rounding and for the loops' own distance from it
+        # (their vertices off the fitted plane can bring a segment nearer in 3D by twice as much)
+        off_plane = float(np.max(np.abs((np.vstack([self.a, self.b]) - self._origin) @ vt[2]))) if len(vt) > 2 else 0.0
+        self._slack = 2 * off_plane + 64 * np.finfo(float).eps * (size + float(np.max(np.abs(self._origin))))
+        self.cell = max(0.5 * float(np.percentile(np.sqrt(self.ab2), 90)), size / 128, 1e-12)
+        self._grid_origin = ends.min(axis=0) - 2 * self.cell
+        self._shape = np.ceil((ends.max(axis=0) + 2 * self.cell - self._grid_origin) / self.cell).astype(np.intp) + 1
+        self._entry = np.full(int(np.prod(self._shape)), -1, dtype=np.intp)  # cell → its entry below
+        self._start = self._count = self._flat = np.zeros(0, dtype=np.intp)  # candidates, flat
         self._side = np.zeros(0, dtype=np.int8)
-        self._low = np.zeros(0)
+        self._lower = np.zeros(0)  # no point of the cell is nearer to the loops (−inf: not inside)
 
     def _cells(self, cells: np.ndarray):
         """Per cell (rows of (i, j), in order): where its candidate segments begin in the flat list,
-        how many, the list, and its side (1 inside, 0 outside, 2 crossed by the loops)."""
+        how many, the list, its side and the lower bound of its points' distances."""
         half = 0.5 * math.sqrt(2.0) * self.cell
-        start, count, flat, sides, lows = [], [], [], [], []
+        slack = self._slack
+        start, count, flat, sides, lowers = [], [], [], [], []
         offset = 0
-        for chunk in np.array_split(cells, max(1, len(cells) * len(self.a) // 200_000 + 1)):
-            centres = self._lo + (chunk + 0.5) * self.cell
+        for chunk in np.array_split(cells, min(len(cells), len(cells) * len(self.a) // 200_000 + 1)):
+            centres = self._grid_origin + (chunk + 0.5) * self.cell
             # only the segments that can be a candidate of one of these cells: within the nearest's
             # distance from the cells' middle plus twice their spread and twice the half diagonal
             mid = centres.mean(axis=0)
             spread = float(np.max(np.linalg.norm(centres - mid, axis=1)))
             dm = self._to_segments(mid[None], np.arange(len(self.a)))[0]
-            near = np.flatnonzero(dm <= (dm.min() + 2 * spread + 2 * half) * (1 + 1e-12) + 1e-12 * self.cell)
+            near = np.flatnonzero(dm <= dm.min() + 2 * spread + 2 * half + 2 * slack)
             dc = self._to_segments(centres, near)  # (cells, near segments), from the centres
             dmin = dc.min(axis=1)
             # the segment nearest to a point of the cell is at most dmin + half from it, and every
-            # segment at least its centre's distance − half (a little room for rounding)
-            cell_of, seg = np.nonzero(dc <= (dmin + 2 * half)[:, None] * (1 + 1e-12) + 1e-12 * self.cell)
-            seg = near[seg]
-            side = np.full(len(chunk), 2, dtype=np.int8)
-            clear = dmin > half * (1 + 1e-9)
+            # segment at least its centre's distance − half
+            cell_of, seg = np.nonzero(dc <= (dmin + 2 * half + 2 * slack)[:, None])
+            side = np.full(len(chunk), self.CROSSED, dtype=np.int8)
+            clear = dmin > half + slack
             if self.region is not None and clear.any():
                 side[clear] = self.region.inside(self._origin + centres[clear] @ self._plane.T).astype(np.int8)
-            # no point of the cell is nearer to the loops than this (signed: only inside ones)
-            low = np.maximum(dmin - half, 0.0) * (1 - 1e-9) - 1e-12 * self.cell
+            lower = np.maximum(dmin - half - slack, 0.0)
             if self.region is not None:
-                low = np.where(side == 1, low, -np.inf)
+                lower = np.where(side == self.INSIDE, lower, -np.inf)
             start.append(offset + np.searchsorted(cell_of, np.arange(len(chunk))))
             count.append(np.bincount(cell_of, minlength=len(chunk)))
-            flat.append(seg)
+            flat.append(near[seg])
             sides.append(side)
-            lows.append(low)
+            lowers.append(lower)
             offset += len(seg)
-        return (np.concatenate(start), np.concatenate(count), np.concatenate(flat), np.concatenate(sides),
-                np.concatenate(lows))
+        return tuple(np.concatenate(x) for x in (start, count, flat, sides, lowers))
 
     def _to_segments(self, q: np.ndarray, segs: np.ndarray) -> np.ndarray:
         """(points, segments) distances in the loops' plane (``q`` in its coordinates)."""
-        rel = q[:, None, :] - self._a2[segs][None]
-        ab = self._ab2d[segs]
-        t = np.minimum(np.maximum(np.einsum("ijk,jk->ij", rel, ab) / self._ab2d2[segs], 0.0), 1.0)
+        rel = q[:, None, :] - self._a_uv[segs][None]
+        ab = self._ab_uv[segs]
+        t = np.minimum(np.maximum(np.einsum("ijk,jk->ij", rel, ab) / self._ab_uv2[segs], 0.0), 1.0)
         off = rel - t[..., None] * ab[None]
         return np.sqrt(np.einsum("ijk,ijk->ij", off, off))
 
     def _cells_of(self, p: np.ndarray) -> np.ndarray:
-        """Each point's cell (its entry in the per-cell lists; −1 off the grid), its tile of
-        TILE × TILE cells worked out first if need be."""
-        ij = np.floor(((p - self._origin) @ self._plane - self._lo) / self.cell).astype(np.intp)
-        on = ij.min() >= 0 and (ij < self._shape).all()
-        if not on:
-            inside = np.all((ij >= 0) & (ij < self._shape), axis=1)
-            ij = np.where(inside[:, None], ij, 0)
-        rows = self._row[ij[:, 0] * self._shape[1] + ij[:, 1]]
-        if rows.min() < 0:
-            for ti, tj in np.unique(ij[rows < 0] // self.TILE, axis=0):
-                i, j = np.meshgrid(np.arange(ti * self.TILE, min((ti + 1) * self.TILE, self._shape[0])),
-                                   np.arange(tj * self.TILE, min((tj + 1) * self.TILE, self._shape[1])), indexing="ij")
-                cells = np.column_stack([i.ravel(), j.ravel()])
-                start, count, flat, side, low = self._cells(cells)
-                self._row[cells[:, 0] * self._shape[1] + cells[:, 1]] = len(self._start) + np.arange(len(cells))
-                self._start = np.concatenate([self._start, len(self._flat) + start])
-                self._count = np.concatenate([self._count, count])
-                self._flat = np.concatenate([self._flat, flat])
-                self._side = np.concatenate([self._side, side])
-                self._low = np.concatenate([self._low, low])
-            rows = self._row[ij[:, 0] * self._shape[1] + ij[:, 1]]
-        return rows if on else np.where(inside, rows, -1)
+        """Each point's cell (its entry in the per-cell lists; −1 off the grid or not finite), its
+        tile of TILE × TILE cells worked out first if need be."""
+        q = ((p - self._origin) @ self._plane - self._grid_origin) / self.cell
+        every = q.min() >= 0 and (q < self._shape).all()  # False for NaN too
+        ok = True if every else np.all((q >= 0) & (q < self._shape), axis=1)
+        ij = (q if every else np.where(ok[:, None], q, 0.0)).astype(np.intp)  # q ≥ 0: truncation floors
+        entries = self._entry[ij[:, 0] * self._shape[1] + ij[:, 1]]
+        missing = (entries < 0) if every else ok & (entries < 0)
+        if missing.any():
+            new = [self._cells(self._tile(ti, tj)) + (self._tile(ti, tj),)
+                   for ti, tj in np.unique(ij[missing] // self.TILE, axis=0)]
+            first = len(self._start)
+            cells = np.vstack([t[-1] for t in new])
+            self._entry[cells[:, 0] * self._shape[1] + cells[:, 1]] = first + np.arange(len(cells))
+            starts, offset = [], len(self._flat)
+            for t in new:
+                starts.append(offset + t[0])
+                offset += len(t[2])
+            self._start = np.concatenate([self._start, *starts])
+            self._count = np.concatenate([self._count, *(t[1] for t in new)])
+            self._flat = np.concatenate([self._flat, *(t[2] for t in new)])
+            self._side = np.concatenate([self._side, *(t[3] for t in new)])
+            self._lower = np.concatenate([self._lower, *(t[4] for t in new)])
+            entries = self._entry[ij[:, 0] * self._shape[1] + ij[:, 1]]
+        return entries if every else np.where(ok, entries, -1)
+
+    def _tile(self, ti: int, tj: int) -> np.ndarray:
+        """The cells (i, j) of tile (ti, tj), cut at the grid's edge."""
+        i, j = np.meshgrid(np.arange(ti * self.TILE, min((ti + 1) * self.TILE, self._shape[0])),
+                           np.arange(tj * self.TILE, min((tj + 1) * self.TILE, self._shape[1])), indexing="ij")
+        return np.column_stack([i.ravel(), j.ravel()])
 
     def _nearest(self, p: np.ndarray, seg: np.ndarray, count: np.ndarray) -> np.ndarray:
         """Distance of each point to the nearest of its ``count`` segments (``seg``, point by point)."""
@@ -266,29 +278,35 @@ class LoopDistance:
         off = rel - t[:, None] * ab
         return np.sqrt(np.minimum.reduceat(np.einsum("ij,ij->i", off, off), np.cumsum(count) - count))
 
+    def to_every_segment(self, p) -> np.ndarray:
+        """Unsigned distances to the nearest of all the segments (the grid's reference)."""
+        p = np.atleast_2d(np.asarray(p, float))
+        n = len(self.a)
+        return self._nearest(p, np.tile(np.arange(n), len(p)), np.full(len(p), n)) if len(p) else np.zeros(0)
+
     def __call__(self, p) -> np.ndarray:
         p = np.atleast_2d(np.asarray(p, float))
-        return self._signed(p, self._cells_of(p))
+        return self._signed(p, self._cells_of(p)) if len(p) else np.zeros(0)
 
-    def _signed(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        if rows.min() < 0:  # off the grid (far outside the loops): to every segment
-            off = rows < 0
+    def _signed(self, p: np.ndarray, entries: np.ndarray) -> np.ndarray:
+        """The distances of points whose cells are ``entries`` (−1: to every segment)."""
+        if entries.min() < 0:
+            off = entries < 0
             d = np.empty(len(p))
-            d[~off] = self._signed(p[~off], rows[~off]) if not off.all() else []
-            n = len(self.a)
-            d[off] = far = self._nearest(p[off], np.tile(np.arange(n), int(off.sum())), np.full(int(off.sum()), n))
-            if self.region is not None:
-                d[off] = np.where(self.region.inside(p[off]), far, -far)
+            if not off.all():
+                d[~off] = self._signed(p[~off], entries[~off])
+            far = self.to_every_segment(p[off])
+            d[off] = far if self.region is None else np.where(self.region.inside(p[off]), far, -far)
             return d
-        count = self._count[rows]
+        count = self._count[entries]
         ends = np.cumsum(count)
-        d = self._nearest(p, self._flat[np.repeat(self._start[rows] - (ends - count), count) + np.arange(ends[-1])],
+        d = self._nearest(p, self._flat[np.repeat(self._start[entries] - (ends - count), count) + np.arange(ends[-1])],
                           count)
         if self.region is None:
             return d
-        side = self._side[rows]
-        inside = side == 1
-        check = (side == 2) & (d != 0.0)  # on the loops (the joint's ends) the sign is moot
+        side = self._side[entries]
+        inside = side == self.INSIDE
+        check = (side == self.CROSSED) & (d != 0.0)  # on the loops (the joint's ends) the sign is moot
         if check.any():
             inside[check] = self.region.inside(p[check])
         return np.where(inside, d, -d)
@@ -299,14 +317,17 @@ class LoopDistance:
         margin: most of a joint's points lie well inside)."""
         p = np.atleast_2d(np.asarray(p, float))
         need = np.broadcast_to(np.asarray(need, float), (len(p),))
-        rows = self._cells_of(p)
-        if rows.min() < 0:
-            return np.maximum(need - self._signed(p, rows), 0.0)
+        if not len(p):
+            return np.zeros(0)
+        entries = self._cells_of(p)
+        if entries.min() < 0:
+            return np.maximum(need - self._signed(p, entries), 0.0)
         out = np.zeros(len(p))
-        todo = self._low[rows] < need
+        todo = ~(self._lower[entries] >= need)  # NaN needs too
         if todo.any():
-            out[todo] = np.maximum(need[todo] - self._signed(p[todo], rows[todo]), 0.0)
+            out[todo] = np.maximum(need[todo] - self._signed(p[todo], entries[todo]), 0.0)
         return out
+
 
 class MeshDistance:
     """Distance to a closed surface given as small triangles (:func:`boundary.surface_triangles`),
@@ -509,7 +530,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         # a milling tool (or a clearance offset) of radius r must fit every concave bend: |κ| ≤ 1/r
         if radius > 0:
             kappa = np.abs(prof.curvature_term(xs)) / (1.0 + prof.slope(xs) ** 2) ** 1.5
-            viol += float(np.sum(np.clip(kappa * radius - 1.0, 0, None) ** 2)) / len(xs)
+            viol += float(np.sum(np.maximum(kappa * radius - 1.0, 0.0) ** 2)) / len(xs)
         # the margin away from the flat ends; on them at least END_CLEARANCE × the distance to
         # the end (the end itself lies on the union's boundary)
         need = np.minimum(margin, END_CLEARANCE * np.minimum(xs, prof.a - xs))

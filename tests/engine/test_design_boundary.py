@@ -66,9 +66,11 @@ def test_loop_distance_cells_give_every_segments_nearest_on_and_off_the_grid():
     got = exact(pts)
     want = np.array([_segment_distance(p, loops) for p in pts])
     np.testing.assert_allclose(np.abs(got), want, rtol=0, atol=1e-12)  # the far ones off the plane too
+    # to the bit what the same arithmetic gives over every segment
+    assert np.array_equal(np.abs(got), exact.to_every_segment(pts))
     assert np.all((got[:600] < 0) == ~region.inside(near))
     assert np.all(got[600:][np.abs(far[:, 0] - 10) > 20] < 0)  # outside the union
-    assert np.sum(exact._cells_of(far) < 0) > 100  # and most of them off the grid
+    assert len(exact(np.zeros((0, 3)))) == 0 and len(exact.shortfall(np.zeros((0, 3)), 1.0)) == 0
     # the realiser's margin shortfall skips the points whose cell is farther inside than the margin
     need = rng.uniform(0.0, 3.0, len(pts))
     fresh = LoopDistance(loops, region)
@@ -76,6 +78,8 @@ def test_loop_distance_cells_give_every_segments_nearest_on_and_off_the_grid():
     assert np.array_equal(short, np.maximum(need[:600] - got[:600], 0.0))
     assert np.count_nonzero(short == 0) > 100 and np.count_nonzero(short > 0) > 100
     assert np.array_equal(fresh.shortfall(pts, need), np.maximum(need - got, 0.0))  # off the grid too
+    unsigned = LoopDistance(loops)  # no inside test: every cell's bound counts
+    assert np.array_equal(unsigned.shortfall(near, need[:600]), np.maximum(need[:600] - np.abs(got[:600]), 0.0))
 
 
 def test_curved_edges_are_sampled_finer_than_lines():
