@@ -5,7 +5,10 @@
 1. ``bench_solver.py``     the incremental solver against FreeCAD 1.0's solver (runs each FreeCAD
    case itself through tools/fcpy, so this script must NOT be started with tools/fcpy);
 2. ``bench_stability.py``  the static analysis engine (engine venv);
-3. ``bench_rigidity.py``   the worst-case rigidity analysis (engine venv).
+3. ``bench_rigidity.py``   the worst-case rigidity analysis (engine venv);
+4. ``bench_design.py``     cone-joint design against MOCCA's Table 1, ``bench_realise.py`` the
+   2D realiser's cost per candidate (engine venv);
+5. ``bench_compas_cra.py`` against compas_cra's RBE (its own venv, else skipped).
 
 The engine venv's python is FREECAD_CONE_ENGINE_PYTHON, else ~/.cache/freecad-cone/venv/bin/python,
 else what tools/provision-engine.sh prints. ``make bench`` should call
@@ -36,6 +39,7 @@ def main() -> int:
         ("bench_stability.py", [py], []),
         ("bench_rigidity.py", [py], ["--quick"] if args.quick else []),
         ("bench_design.py", [py], ["--quick"] if args.quick else []),
+        ("bench_realise.py", [py], ["--repeat", "1"] if args.quick else []),  # the 2D candidates' cost
         # against compas_cra's RBE; prints a skip message and exits 0 without tools/provision-cra.sh's venv
         ("bench_compas_cra.py", [py], ["--quick"] if args.quick else []),
     ]
