@@ -121,7 +121,7 @@ class ConeDistances:
                 with np.errstate(divide="ignore", invalid="ignore"):
                     ratio = np.where(ns, xs / (xs - zs), np.inf)
                 ratio[np.isnan(ratio)] = 0.0  # np.nan_to_num(nan=0, posinf=inf): −inf cannot occur (x ≥ 0 ≥ z)
-                first = np.argmin(ratio, axis=1)
+                first = ratio.argmin(axis=1)
                 t = np.minimum(np.maximum(ratio[np.arange(len(first)), first], 0.0), 1.0)[:, None]
                 xs = xs + t * (zs - xs)
                 gone = (xs <= 0.0) & u[step]
@@ -133,12 +133,12 @@ class ConeDistances:
             grow = ~back
             xl[grow], hx[grow] = zl[grow], True
             full = grow & u.all(axis=1)
-            g = np.where(grow & ~full)[0]
+            g = np.flatnonzero(grow & ~full)
             if len(g):
                 gg = grad[live[g]].copy()
                 gg[np.nonzero(u[g])[0], idx[live[g]][u[g]]] = -np.inf  # the set's own columns
-                slot = np.argmax(~u[g], axis=1)
-                idx[live[g], slot] = np.argmax(gg, axis=1)
+                slot = (~u[g]).argmax(axis=1)
+                idx[live[g], slot] = gg.argmax(axis=1)
                 u[g, slot] = True
                 xl[g, slot] = 0.0
             used[live], x[live], has_x[live] = u, xl, hx
@@ -167,5 +167,5 @@ class ConeDistances:
                     lam[i] = np.linalg.solve(gram[i], rhs[i])
         r = faces - np.einsum("kpd,kp->kd", cols, lam)
         grad = r @ a  # (k, m): Aᵀr per row
-        ok = np.all((lam > 0) | ~used, axis=1) & (np.max(grad, axis=1) <= KKT_TOL)
+        ok = ((lam > 0) | ~used).all(axis=1) & (grad.max(axis=1) <= KKT_TOL)  # methods: cheaper than np.all/np.max
         return np.where(ok, np.einsum("kd,kd->k", r, r), np.nan), lam, grad
