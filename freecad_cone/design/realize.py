@@ -247,8 +247,8 @@ class LoopDistance:
         entries = self._entry[ij[:, 0] * self._shape[1] + ij[:, 1]]
         missing = (entries < 0) if every else ok & (entries < 0)
         if missing.any():
-            new = [self._cells(self._tile(ti, tj)) + (self._tile(ti, tj),)
-                   for ti, tj in np.unique(ij[missing] // self.TILE, axis=0)]
+            tiles = [self._tile(ti, tj) for ti, tj in np.unique(ij[missing] // self.TILE, axis=0)]
+            new = [self._cells(cells) + (cells,) for cells in tiles]
             first = len(self._start)
             cells = np.vstack([t[-1] for t in new])
             self._entry[cells[:, 0] * self._shape[1] + cells[:, 1]] = first + np.arange(len(cells))
