@@ -157,8 +157,9 @@ class LoopDistance:
 
     Until session 12 each point was measured to the segments at its 8 nearest vertices (a KD
     query) and tested inside one by one. This gives the same distances to the bit wherever that
-    query held the nearest segment (the same arithmetic per segment; every bench design is the
-    same to the bit), is exact where it did not, and took a fifth off a 2D joint's realisation.
+    query held the nearest segment (the same arithmetic per segment: the stack's, the 6-block
+    towers' and the 10° bonded tower's designs are the same to the bit, and every bench verdict
+    and cone), is exact where it did not, and took a fifth off a 2D joint's realisation.
     :meth:`shortfall` skips the points that lie well inside. A point exactly on the loops gets
     −0.0 or 0.0 whichever side its cell's test would give."""
 
