@@ -94,6 +94,7 @@ class _FaceSampler:
         self.surface = BRep_Tool.Surface_s(face)
         self._fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
         self._analysis = None
+        self._box = None
         self._plane = None  # (origin, x, y, z) of a plane: its projection in closed form
         if self.adaptor.GetType() == GeomAbs_Plane:
             ax = self.adaptor.Plane().Position()
@@ -102,6 +103,19 @@ class _FaceSampler:
 
     def inside(self, u, v, tol=1e-9) -> bool:
         return self._fclass.Perform(gp_Pnt2d(u, v)) in (TopAbs_IN, TopAbs_ON)
+
+    def far_from(self, p, tol: float) -> bool:
+        """Whether p is farther than ``tol`` from the face's bounding box (OCC's, from the surface's
+        poles: it holds the face), so that no point of the face is within ``tol`` of it."""
+        if self._box is None:
+            from OCP.Bnd import Bnd_Box
+            from OCP.BRepBndLib import BRepBndLib
+
+            box = Bnd_Box()
+            BRepBndLib.Add_s(self.face, box, False)
+            self._box = np.array(box.Get()).reshape(2, 3)
+        lo, hi = self._box
+        return float(np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0.0))) > tol
 
     def project(self, p, tol: float):
         """(u, v, distance) of the point of the surface nearest to p."""
@@ -180,6 +194,10 @@ def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: f
         if pnj is None or shared:
             return pnj
         p, n, jac = pnj
+        # a point far from B's box cannot touch B: its projection (ShapeAnalysis_Surface, ~0.1 ms
+        # on a B-spline joint face) would only say so; on planes the projection is closed form
+        if s_dst._plane is None and s_dst.far_from(p, 2 * tol):
+            return None
         uu, vv, gap = s_dst.project(p, tol)
         if gap > tol:
             return None

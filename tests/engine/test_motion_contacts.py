@@ -254,3 +254,48 @@ def test_contacts_found_in_forked_workers_are_the_serial_ones():
         [(c.part_a, c.part_b, c.kind, c.face_a, c.face_b) for c in serial.contacts]
     for s, f in zip(serial.contacts, forked.contacts):
         assert np.array_equal(s.points, f.points) and np.array_equal(s.normals, f.normals) and s.area == f.area
+
+
+def test_points_far_from_a_curved_faces_box_skip_its_projection_and_change_nothing(monkeypatch):
+    """The curved-contact sampling skips projecting a point onto a B-spline face when the point is
+    farther than the tolerance from that face's bounding box (a projection there could only say
+    "no contact"): the same report to the bit as with every point projected, with fewer
+    projections (a box split by a B-spline joint beside a third box, and the cone joint)."""
+    from freecad_cone.design import solids as DS
+    from freecad_cone.design.profiles import PlanarProfile
+    from freecad_cone.motion import _occ_contacts as O
+
+    x, y, z = np.eye(3)
+    a, b = DS.box((0, 0, -4), (10, 3, 4)), DS.box((0, 0, 0), (10, 3, 5))
+    res = DS.split_prism_union(a, b, PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], z, y, "n", (2.0, 1.5, 2.0),
+                                                                ends="clamped"))
+    base, top = sm.cone_joint(slope_deg=50.0, radius=15.0, height=10.0, nurbs=True)
+    cases = [[("a", res.part_a), ("b", res.part_b), ("c", DS.box((10, 0, -4), (4, 3, 9)))],
+             [("base", base.wrapped), ("top", top.wrapped)]]
+    calls = [0]
+    project = O._FaceSampler.project
+
+    def counted(self, p, tol):
+        calls[0] += self._plane is None
+        return project(self, p, tol)
+
+    monkeypatch.setattr(O._FaceSampler, "project", counted)
+    projections = []
+    for shapes in cases:
+        calls[0] = 0
+        pruned = find_contacts(shapes)
+        n_pruned = calls[0]
+        with monkeypatch.context() as m:
+            m.setattr(O._FaceSampler, "far_from", lambda self, p, tol: False)
+            calls[0] = 0
+            every = find_contacts(shapes)
+            n_every = calls[0]
+        assert any(c.kind == "curved" for c in every.contacts)
+        projections.append((n_pruned, n_every))
+        assert [(c.part_a, c.part_b, c.kind, c.face_a, c.face_b) for c in pruned.contacts] == \
+            [(c.part_a, c.part_b, c.kind, c.face_a, c.face_b) for c in every.contacts]
+        for s, f in zip(every.contacts, pruned.contacts):
+            assert np.array_equal(s.points, f.points) and np.array_equal(s.normals, f.normals) and s.area == f.area
+    # the split box: most of its B-spline face's coarse points lie far from the third box's faces
+    # (162 projections → 36); the cone's contact points all lie within each other's boxes
+    assert projections[0][0] < 0.5 * projections[0][1] and projections[1][0] == projections[1][1]
