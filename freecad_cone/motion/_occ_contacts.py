@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from OCP.Bnd import Bnd_Box
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
 from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.BRepTools import BRepTools
@@ -106,11 +108,11 @@ class _FaceSampler:
 
     def far_from(self, p, tol: float) -> bool:
         """Whether p is farther than ``tol`` from the face's bounding box (OCC's, from the surface's
-        poles: it holds the face), so that no point of the face is within ``tol`` of it."""
+        poles: it holds the face), so that no point of the face is within ``tol`` of it. Always
+        False on a plane: its projection is closed form, cheaper than the box."""
+        if self._plane is not None:
+            return False
         if self._box is None:
-            from OCP.Bnd import Bnd_Box
-            from OCP.BRepBndLib import BRepBndLib
-
             box = Bnd_Box()
             BRepBndLib.Add_s(self.face, box, False)
             self._box = np.array(box.Get()).reshape(2, 3)
@@ -195,8 +197,8 @@ def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: f
             return pnj
         p, n, jac = pnj
         # a point far from B's box cannot touch B: its projection (ShapeAnalysis_Surface, ~0.1 ms
-        # on a B-spline joint face) would only say so; on planes the projection is closed form
-        if s_dst._plane is None and s_dst.far_from(p, 2 * tol):
+        # on a B-spline joint face) would only say so
+        if s_dst.far_from(p, 2 * tol):
             return None
         uu, vv, gap = s_dst.project(p, tol)
         if gap > tol:
