@@ -60,10 +60,14 @@ PHASE1_MAX_ITER = 600
 #: seconds between heartbeats while waiting for worker processes (a forked start here, the
 #: joints being built in the pipeline): ``heartbeat()`` lets a GUI repaint and take a cancel
 HEARTBEAT_S = 0.25
-#: IPOPT iterations of the robust phase 2 (equilibrium also under the tilted gravities). Where it
-#: succeeds it took 14-1152 iterations on every bench case and engine test; where it cannot, it ran
-#: to 3000 (4.1 s on the 10° bonded tower) before the phase 2 without the tilt took over
-ROBUST_PHASE2_MAX_ITER = 1500
+#: IPOPT iterations of the robust phase 2 (equilibrium also under the tilted gravities), which
+#: counts only when IPOPT converged. Where it converged it took 14–181 iterations on every bench
+#: case and engine test but one (1152, two contacts of one pair bridged). Where it did not, it
+#: hovered about feasibility to 1500 on the 10° bonded tower (2.9 s) and on the 3D diagonal
+#: overhang, and stopped infeasible at 1313 on the 30° one, before the phase 2 without the tilt
+#: took over: their last iterates were feasible at some counts (the 10° tower's at 400, 3e-9)
+ROBUST_PHASE2_MAX_ITER = 400
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: phase 1's tie-break towards blunt joints (× Σ apertures), which phase 2 then maximises
 APERTURE_WEIGHT = 1e-6
 #: a phase-1 optimum short of equilibrium but with a relative energy below this is polished
@@ -276,11 +280,13 @@ class KinematicDesign:
             return p1
         p2 = self._solve(robust_cases, phase=2, initial=p1,
                          max_iter=ROBUST_PHASE2_MAX_ITER if robust_cases is not cases else None)
-        if p2.equilibrium:  # phase 2: feasible, equilibrium kept
+        # phase 2: feasible, equilibrium kept; the robust one converged, not merely feasible where
+        # the iteration cap stopped it
+        if p2.equilibrium and (robust_cases is cases or p2.status in CONVERGED):
             p2.energy = p1.energy
             return p2
-        p2b = self._solve(cases, phase=2, initial=p1)
-        if p2b.equilibrium:
+        p2b = self._solve(cases, phase=2, initial=p1) if robust_cases is not cases else p2
+        if p2b is not p2 and p2b.equilibrium:
             p2b.energy = p1.energy
             p2b.notes.append(f"robust phase 2 failed ({p2.status}); apertures maximised without the tilt margin")
             return p2b
@@ -524,7 +530,7 @@ class KinematicDesign:
         violation = float(max(np.max(np.concatenate([np.array(lbg) - g_val, g_val - np.array(ubg), [0.0]])),
                               np.max(np.concatenate([np.array(lbx) - xv, xv - np.array(ubx), [0.0]]))))
         # IPOPT may stop with an error in a step after it has reached a feasible optimum (L-BFGS)
-        feasible = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or violation <= 1e-7
+        feasible = status in CONVERGED or violation <= 1e-7
         assemblable = self.alpha is None or (feasible and self._assemblable(cones, directions))
         eq = (e_val <= ENERGY_TOL * len(cases)) if phase == 1 else feasible
         wrenches = {i: [np.array(ca.Function("w", [X], [f])(xv)).ravel() for f in fs] for i, fs in wrench_expr.items()}

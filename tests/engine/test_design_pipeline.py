@@ -138,6 +138,32 @@ def test_required_cones_respect_assemblability():
         assert all(ap >= 30.0 - 1e-6 for ap in c.aperture_deg())
 
 
+def test_a_robust_phase_2_counts_only_when_ipopt_converged(monkeypatch):
+    """The robust phase 2 (equilibrium also under gravity tilted 1°) stopped by its iteration cap
+    at a feasible but unconverged iterate is not taken: the plain phase 2 is."""
+    from freecad_cone.design import kinematic as K
+
+    st = from_polygons(leaning_stack_polygons(3, 0.45, 10.0), grounded=["c0"], depth=5.0)
+    system = StaticSystem(st, planar=True)
+    kd = KinematicDesign(system, None, find_sites(st, st.names, planar=True), st.names, ALPHA)
+    cases, robust = load_cases(system, (0, 0, -1), None, None), load_cases(system, (0, 0, -1), 1.0, None)
+    converged = kd.solve(cases, robust)
+    assert converged.status in K.CONVERGED and not converged.notes
+    p1 = kd._phase1(cases, next(iter(kd._starts(None, 6, 0))))
+    plain = kd._solve(cases, 2, p1)
+    # the robust cones are never blunter than the plain ones (one more load case to stand)
+    assert sum(sum(c.aperture_deg()) for c in converged.cones) <= sum(sum(c.aperture_deg()) for c in plain.cones) + 1e-6
+    cap = 14  # this case's robust iterate is feasible from IPOPT's 14th iteration, converged at its 16th
+    capped = kd._solve(robust, 2, p1, max_iter=cap)
+    assert capped.equilibrium and capped.status not in K.CONVERGED
+    monkeypatch.setattr(K, "ROBUST_PHASE2_MAX_ITER", cap)
+    kin = kd.solve(cases, robust)
+    assert kin.notes == ["robust phase 2 failed (Maximum_Iterations_Exceeded); apertures maximised without the "
+                         "tilt margin"]
+    for got, want in zip(kin.cones, plain.cones):
+        assert np.array_equal(got.beta_lo, want.beta_lo) and np.array_equal(got.theta_hi, want.theta_hi)
+
+
 def test_the_best_iteration_is_kept_not_the_last():
     """A later iteration is not always better (V̄ relaxed to the realised cones can leave the
     kinematic design no equilibrium: the scarecrow at alpha 25 ended at relative energy 0.033
