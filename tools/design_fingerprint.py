@@ -3,9 +3,9 @@
     PYTHONPATH=. python tools/design_fingerprint.py OUT.txt [CASE,CASE,...]   (engine venv)
 
 Cases: stack, lt10, lt30 (6-block leaning towers), bt10, bt30 (14-brick bonded towers), tree,
-diag (3D diagonal overhang); default stack,lt10,lt30,bt10,diag. Each joint's ``to_dict`` (type,
-u, parameters, required and realised cones) is written with ``repr``, so equal files mean the
-same designs to the bit; the times go to stdout.
+diag (3D diagonal overhang), sphere (single-key, Fig. 16c); default stack,lt10,lt30,bt10,diag.
+Each joint's ``to_dict`` (type, u, parameters, required and realised cones) is written with
+``repr``, so equal files mean the same designs to the bit; the times go to stdout.
 """
 
 from __future__ import annotations
@@ -26,6 +26,8 @@ PLANAR = {"stack": (DS.stack, None), "lt10": (lambda: DS.leaning_tower(6, 10), 5
 
 
 def design(name: str):
+    if name == "sphere":
+        return design_assembly(shapes=DS.sphere_pieces(30.0), alpha_deg=3.0, key="+z", max_iterations=2)
     if name == "diag":
         return design_assembly(shapes=[("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))],
                                grounded=["g"], alpha_deg=5.0)

@@ -163,7 +163,11 @@ class SurfaceSide:
     def inside(self, p) -> np.ndarray:
         p = np.atleast_2d(p)
         _, i = self.tree.query(p)
-        return np.einsum("ij,ij->i", p - self.pts[i], self.nrm[i]) <= 0.0
+        return self.side(p, i)
+
+    def side(self, p: np.ndarray, nearest: np.ndarray) -> np.ndarray:
+        """Inside by the given nearest samples' tangent planes."""
+        return np.einsum("ij,ij->i", p - self.pts[nearest], self.nrm[nearest]) <= 0.0
 
 
 def surface_triangles(shape, max_edge: float, deflection: float) -> np.ndarray:

@@ -39,6 +39,7 @@ from scipy.spatial import cKDTree
 
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D, generalized_normals, planar_generalized_normals
 from ..motion.equilibrium import StaticSystem
+from .boundary import SurfaceSide
 from .cone_projection import ConeDistances
 from .kinematic import SiteCone
 from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, ContactFrames, PlanarProfile, inscribed_rectangle
@@ -125,14 +126,36 @@ class BoundaryDistance:
         self.tree = cKDTree(self.pts)
         d, _ = self.tree.query(self.pts, k=2)
         self.err = 0.5 * float(np.max(d[:, 1])) if len(self.pts) > 1 else 0.0
+        self._side_of = self._face_samples(d[:, 1]) if isinstance(region, SurfaceSide) and len(self.pts) > 1 else None
+
+    def _face_samples(self, next_sample: np.ndarray) -> np.ndarray:
+        """Per boundary sample, the index of the same point among the side's face samples; −1 for
+        the others and for samples with another within rounding of them (a face's border, sampled by
+        both faces and the edge). A point whose nearest boundary sample is such a face sample has
+        it as its nearest face sample too (the face samples are a subset of the boundary's), so the
+        side needs no query of its own there: the same sample but at exact ties between two
+        samples' distances, where the side's own query could have taken either."""
+        d, i = self.region.tree.query(self.pts)
+        tiny = 1e-9 * float(np.max(np.ptp(self.pts, axis=0)))
+        return np.where((d == 0.0) & (next_sample > tiny), i, -1)
 
     def __call__(self, p) -> np.ndarray:
         p = np.atleast_2d(p)
-        d, _ = self.tree.query(p)
+        d, j = self.tree.query(p)
         d = np.maximum(d - self.err, 0.0)
-        if self.region is not None:
+        if self._side_of is not None:
+            d = np.where(self._inside(p, j), d, -d)
+        elif self.region is not None:
             d = np.where(self.region.inside(p), d, -d)
         return d
+
+    def _inside(self, p: np.ndarray, nearest: np.ndarray) -> np.ndarray:
+        """``SurfaceSide.inside(p)``, its nearest face sample taken from the boundary query where it can."""
+        f = self._side_of[nearest]
+        other = f < 0
+        if other.any():
+            f[other] = self.region.tree.query(p[other])[1]
+        return self.region.side(p, f)
 
 
 class LoopDistance:

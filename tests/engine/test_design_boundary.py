@@ -137,3 +137,28 @@ def test_patch_sites_take_the_exact_distance_only_where_the_samples_cannot_resol
     large = box(0.0, 0.0, 0.0, 40.0, 40.0, 10.0).wrapped, box(0.0, 0.0, 10.0, 40.0, 40.0, 10.0).wrapped
     ps = _patch_site(site_of(*large), fuse(*large), 2.0, *large)
     assert isinstance(ps.boundary, BoundaryDistance)
+
+
+def test_signed_sample_distance_takes_the_side_from_its_own_query_and_changes_nothing():
+    """3D margins (``BoundaryDistance`` with a ``SurfaceSide``): where a point's nearest boundary
+    sample is a face sample sampled once, that sample's tangent plane gives the side without the
+    side's own KD query. The signed distances are the same to the bit as with that query."""
+    import cadquery as cq
+
+    from freecad_cone.design.boundary import SurfaceSide, surface_boundary
+
+    cyl = cq.Solid.makeCylinder(6.0, 10.0, cq.Vector(10, 0, 10), cq.Vector(0, 1, 0))
+    union = cq.Solid.makeBox(20.0, 10.0, 10.0).fuse(cyl).clean().wrapped
+    pts, fpts, fnrm = surface_boundary(union, 1.0, with_normals=True)
+    side = SurfaceSide(fpts, fnrm)
+    fast = BoundaryDistance(pts, side)
+    # face borders are sampled by both faces and by the edge: those samples keep the side's query
+    assert 0 < np.count_nonzero(fast._side_of >= 0) < len(fpts)
+    rng = np.random.default_rng(5)
+    p = np.column_stack([rng.uniform(-2, 22, 4000), rng.uniform(-2, 12, 4000), rng.uniform(-2, 18, 4000)])
+    d, nearest = fast.tree.query(p)
+    assert np.count_nonzero(fast._side_of[nearest] >= 0) > 0.5 * len(p)  # the shortcut is taken
+    want = np.maximum(d - fast.err, 0.0)
+    want = np.where(side.inside(p), want, -want)
+    got = fast(p)
+    assert np.array_equal(got, want)
