@@ -3,7 +3,8 @@
     PYTHONPATH=. python tools/design_fingerprint.py OUT.txt [CASE,CASE,...]   (engine venv)
 
 Cases: stack, lt10, lt30 (6-block leaning towers), bt10, bt30 (14-brick bonded towers), tree,
-diag (3D diagonal overhang), sphere (single-key, Fig. 16c); default stack,lt10,lt30,bt10,diag.
+diag (3D diagonal overhang), slope (3D block on a 10° slope), horse (the Horse-sized 3D case),
+sphere (single-key, Fig. 16c); default stack,lt10,lt30,bt10,diag.
 Each joint's ``to_dict`` (type, u, parameters, required and realised cones) is written with
 ``repr``, so equal files mean the same designs to the bit; the times go to stdout.
 """
@@ -18,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from freecad_cone.design import samples as DS  # noqa: E402
 from freecad_cone.design.pipeline import design_assembly  # noqa: E402
-from freecad_cone.motion.samples import box, prisms_from_polygons  # noqa: E402
+from freecad_cone.motion.samples import box, prisms_from_polygons, rotated  # noqa: E402
 
 PLANAR = {"stack": (DS.stack, None), "lt10": (lambda: DS.leaning_tower(6, 10), 5.0),
           "lt30": (lambda: DS.leaning_tower(6, 30), 5.0), "bt10": (lambda: DS.bonded_tower(7, 10), 5.0),
@@ -28,6 +29,12 @@ PLANAR = {"stack": (DS.stack, None), "lt10": (lambda: DS.leaning_tower(6, 10), 5
 def design(name: str):
     if name == "sphere":
         return design_assembly(shapes=DS.sphere_pieces(30.0), alpha_deg=3.0, key="+z", max_iterations=2)
+    if name == "horse":
+        return design_assembly(shapes=DS.horse_like(), grounded=["ground"], alpha_deg=5.0)
+    if name == "slope":
+        slab = rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)
+        return design_assembly(shapes=[("slab", slab), ("block", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))],
+                               grounded=["slab"], alpha_deg=5.0)
     if name == "diag":
         return design_assembly(shapes=[("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))],
                                grounded=["g"], alpha_deg=5.0)

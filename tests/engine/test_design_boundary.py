@@ -162,3 +162,33 @@ def test_signed_sample_distance_takes_the_side_from_its_own_query_and_changes_no
     want = np.where(side.inside(p), want, -want)
     got = fast(p)
     assert np.array_equal(got, want)
+
+
+def test_surface_side_agrees_with_occs_classifier_outside_convex_edges():
+    """A sample on a border of two faces has both faces' normals: with one of them, a point outside
+    the convex edge whose nearest sample it is looked inside (behind the other face). Random points
+    farther than twice the samples' chord error from the boundary: the same side as OCC's solid
+    classifier, on a union with convex edges (the box's), concave ones (where the cylinder meets
+    it) and curved faces."""
+    import cadquery as cq
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.gp import gp_Pnt
+    from OCP.TopAbs import TopAbs_IN
+
+    from freecad_cone.design.boundary import SurfaceSide, surface_boundary
+
+    cyl = cq.Solid.makeCylinder(6.0, 10.0, cq.Vector(10, 0, 10), cq.Vector(0, 1, 0))
+    union = cq.Solid.makeBox(20.0, 10.0, 10.0).fuse(cyl).clean().wrapped
+    pts, fpts, fnrm = surface_boundary(union, 1.0, with_normals=True)
+    signed = BoundaryDistance(pts, SurfaceSide(fpts, fnrm))
+    rng = np.random.default_rng(5)
+    p = np.column_stack([rng.uniform(-2, 22, 4000), rng.uniform(-2, 12, 4000), rng.uniform(-2, 18, 4000)])
+    d = signed(p)
+    clear = np.abs(d) > 2 * signed.err + 1e-6
+    assert np.count_nonzero(clear) > 1500
+    classifier = BRepClass3d_SolidClassifier(union)
+    occ_inside = []
+    for q in p[clear]:
+        classifier.Perform(gp_Pnt(*map(float, q)), 1e-7)
+        occ_inside.append(classifier.State() == TopAbs_IN)
+    assert np.array_equal(np.array(occ_inside), d[clear] > 0)
