@@ -1,6 +1,7 @@
-"""The 2D realiser's inner loop alone: the cost of one candidate joint.
+"""The realiser's inner loop alone: the cost of one candidate joint.
 
-    python bench/bench_realise.py [--repeat 3] [--out FILE]   (engine venv; ~40 s)
+    python bench/bench_realise.py [--repeat 3] [--out FILE] [--3d]   (engine venv; ~40 s,
+        --3d ~3 min)
 
 Designs the stack and the 30° leaning tower once (one worker) to capture every
 ``realise_planar`` call with its inputs, then realises those joints again ``--repeat`` times
@@ -13,6 +14,9 @@ Measured (session 12, one after the other on one VM): 15 realisations, 11 394 ca
 same file to the bit; at 9fcf4b4 (before that session's changes) 5.67 s, 0.498 ms per candidate;
 at 9d6dc60 3.98 s, 0.349 ms. Earlier quieter runs of the same code: 5.1 s and 3.9–4.4 s. The VM's
 run-to-run noise is 10–30 %: compare runs made one after the other.
+
+``--3d`` captures the first 3 ``realise_patch`` calls of the Horse-sized case (small contacts:
+``MeshDistance``) and of the single-key sphere (``BoundaryDistance``) instead.
 """
 
 from __future__ import annotations
@@ -30,22 +34,37 @@ from freecad_cone.design import samples as DS  # noqa: E402
 from freecad_cone.motion.samples import prisms_from_polygons  # noqa: E402
 
 
-def captured_calls() -> list[tuple[tuple, dict]]:
+class _Enough(Exception):
+    pass
+
+
+def captured_calls(three_d: bool = False, per_design: int = 3) -> list[tuple[str, tuple, dict]]:
+    name = "realise_patch" if three_d else "realise_planar"
     calls = []
-    original = pipeline.realise_planar
+    original = getattr(pipeline, name)
 
     def recording(*args, **kwargs):
-        calls.append((copy.deepcopy(args), copy.deepcopy(kwargs)))
+        calls.append((name, copy.deepcopy(args), copy.deepcopy(kwargs)))
+        if three_d and len(calls) % per_design == 0:
+            raise _Enough
         return original(*args, **kwargs)
 
-    pipeline.realise_planar = recording
+    setattr(pipeline, name, recording)
     try:
-        pipeline.design_assembly(shapes=prisms_from_polygons(DS.stack(), 10.0), grounded=["base"], alpha_deg=None,
-                                 workers=1)
-        pipeline.design_assembly(shapes=prisms_from_polygons(DS.leaning_tower(6, 30), 10.0), grounded=["base"],
-                                 alpha_deg=5.0, workers=1)
+        if three_d:
+            for kw in ({"shapes": DS.horse_like(), "grounded": ["ground"], "alpha_deg": 5.0},
+                       {"shapes": DS.sphere_pieces(30.0), "alpha_deg": 3.0, "key": "+z"}):
+                try:
+                    pipeline.design_assembly(workers=1, max_iterations=1, **kw)
+                except _Enough:
+                    pass
+        else:
+            pipeline.design_assembly(shapes=prisms_from_polygons(DS.stack(), 10.0), grounded=["base"],
+                                     alpha_deg=None, workers=1)
+            pipeline.design_assembly(shapes=prisms_from_polygons(DS.leaning_tower(6, 30), 10.0),
+                                     grounded=["base"], alpha_deg=5.0, workers=1)
     finally:
-        pipeline.realise_planar = original
+        setattr(pipeline, name, original)
     return calls
 
 
@@ -53,13 +72,15 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", help="write the realisations here (compare two versions with cmp)")
+    ap.add_argument("--3d", dest="three_d", action="store_true",
+                    help="the 3D realiser: the Horse-sized case's and the sphere's first 3 joints")
     args = ap.parse_args()
-    calls = captured_calls()
+    calls = captured_calls(args.three_d)
     best, lines, evaluations = float("inf"), [], 0
     for _ in range(args.repeat):
         fresh = copy.deepcopy(calls)  # the sites' boundaries remember their cells: start cold each time
         t = time.process_time()
-        results = [realize.realise_planar(*a, **kw) for a, kw in fresh]
+        results = [getattr(realize, name)(*a, **kw) for name, a, kw in fresh]
         best = min(best, time.process_time() - t)
         lines = [repr((r.kind, r.params, r.distance, r.feasible, r.evaluations)) for r in results]
         evaluations = sum(r.evaluations for r in results)

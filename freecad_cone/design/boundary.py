@@ -176,12 +176,16 @@ class SurfaceSide:
         return np.einsum("ij,ij->i", p - self.pts[nearest], self.nrm[nearest]) <= 0.0
 
 
+def same_point_tolerance(pts: np.ndarray) -> float:
+    """Samples closer than this are one point sampled twice (by two faces, or a face and an edge)."""
+    return 1e-9 * float(np.max(np.ptp(pts, axis=0)))
+
+
 def _pseudo_normals(tree, pts: np.ndarray, nrm: np.ndarray) -> np.ndarray:
     """The normals with each point sampled by several faces (their common border) given the mean
     of those faces' normals: the edge's pseudo-normal, whose tangent plane tells the side of a point
     nearest to that edge (one face's plane does not: outside a convex edge, behind the other face)."""
-    tiny = 1e-9 * float(np.max(np.ptp(pts, axis=0)))
-    pairs = tree.query_pairs(tiny, output_type="ndarray")
+    pairs = tree.query_pairs(same_point_tolerance(pts), output_type="ndarray")
     if not len(pairs):
         return nrm
     out = nrm.copy()

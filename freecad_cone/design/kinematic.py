@@ -285,11 +285,12 @@ class KinematicDesign:
         if p2.equilibrium and (robust_cases is cases or p2.status in CONVERGED):
             p2.energy = p1.energy
             return p2
-        p2b = self._solve(cases, phase=2, initial=p1) if robust_cases is not cases else p2
-        if p2b is not p2 and p2b.equilibrium:
-            p2b.energy = p1.energy
-            p2b.notes.append(f"robust phase 2 failed ({p2.status}); apertures maximised without the tilt margin")
-            return p2b
+        if robust_cases is not cases:
+            plain = self._solve(cases, phase=2, initial=p1)
+            if plain.equilibrium:
+                plain.energy = p1.energy
+                plain.notes.append(f"robust phase 2 failed ({p2.status}); apertures maximised without the tilt margin")
+                return plain
         p1.notes.append(f"phase 2 failed ({p2.status}); kept the phase-1 cones")
         return p1
 

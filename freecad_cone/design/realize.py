@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D, generalized_normals, planar_generalized_normals
 from ..motion.equilibrium import StaticSystem
-from .boundary import SurfaceSide
+from .boundary import SurfaceSide, same_point_tolerance
 from .cone_projection import ConeDistances
 from .kinematic import SiteCone
 from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, ContactFrames, PlanarProfile, inscribed_rectangle
@@ -136,8 +136,7 @@ class BoundaryDistance:
         side needs no query of its own there: the same sample but at exact ties between two
         samples' distances, where the side's own query could have taken either."""
         d, i = self.region.tree.query(self.pts)
-        tiny = 1e-9 * float(np.max(np.ptp(self.pts, axis=0)))
-        return np.where((d == 0.0) & (next_sample > tiny), i, -1)
+        return np.where((d == 0.0) & (next_sample > same_point_tolerance(self.pts)), i, -1)
 
     def __call__(self, p) -> np.ndarray:
         p = np.atleast_2d(p)
