@@ -17,29 +17,24 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from bench.bench_design import shapes_of  # noqa: E402  (the bench's 3D cases, named as there)
 from freecad_cone.design import samples as DS  # noqa: E402
 from freecad_cone.design.pipeline import design_assembly  # noqa: E402
-from freecad_cone.motion.samples import box, prisms_from_polygons, rotated  # noqa: E402
 
 PLANAR = {"stack": (DS.stack, None), "lt10": (lambda: DS.leaning_tower(6, 10), 5.0),
           "lt30": (lambda: DS.leaning_tower(6, 30), 5.0), "bt10": (lambda: DS.bonded_tower(7, 10), 5.0),
           "bt30": (lambda: DS.bonded_tower(7, 30), 5.0), "tree": (DS.tree, 10.0)}
+GROUND_3D = {"horse": "ground", "slope": "slab", "diagonal": "g"}
 
 
 def design(name: str):
     if name == "sphere":
-        return design_assembly(shapes=DS.sphere_pieces(30.0), alpha_deg=3.0, key="+z", max_iterations=2)
-    if name == "horse":
-        return design_assembly(shapes=DS.horse_like(), grounded=["ground"], alpha_deg=5.0)
-    if name == "slope":
-        slab = rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)
-        return design_assembly(shapes=[("slab", slab), ("block", rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10))],
-                               grounded=["slab"], alpha_deg=5.0)
-    if name == "diag":
-        return design_assembly(shapes=[("g", box(0, 0, 0, 20, 20, 10)), ("a", box(10.8, 10.8, 10, 20, 20, 10))],
-                               grounded=["g"], alpha_deg=5.0)
+        return design_assembly(shapes=shapes_of("sphere"), alpha_deg=3.0, key="+z", max_iterations=2)
+    name = "diagonal" if name == "diag" else name
+    if name in GROUND_3D:
+        return design_assembly(shapes=shapes_of(name), grounded=[GROUND_3D[name]], alpha_deg=5.0)
     polys, alpha = PLANAR[name]
-    return design_assembly(shapes=prisms_from_polygons(polys(), 10.0), grounded=["base"], alpha_deg=alpha)
+    return design_assembly(shapes=shapes_of(polys()), grounded=["base"], alpha_deg=alpha)
 
 
 def main(argv: list[str]) -> int:
