@@ -53,12 +53,12 @@ def _worth_a_step(rows: int, d: int, m: int) -> bool:
 
 
 class ConeDistances:
-    """``d(A, F)`` → Σ_k dist²(F_k, cone(columns of A)) for the rows F_k of F (``d.each``: per row).
-    One instance per family of calls with the same F (the warm start is per row of F and per
-    column index of A)."""
+    """``d(A, F)`` → Σ_k dist²(F_k, cone(columns of A)) for the rows F_k of F (``d.each``: per row;
+    ``d.each_many``: for several A at once). One instance per family of calls with the same F (the
+    warm start is per row of F and per column index of A, and per lane: see :meth:`each_many`)."""
 
     def __init__(self):
-        self._passive = None  # (idx, used, largest column index): each row's passive set, padded to d
+        self._passive = {}  # lane → (idx, used, largest column index): each row's passive set, padded to d
         self.warm_hits = 0
         self.repaired = 0
         self.cold_solves = 0
@@ -68,42 +68,55 @@ class ConeDistances:
 
     def each(self, a: np.ndarray, faces: np.ndarray) -> np.ndarray:
         """dist²(F_k, cone(A)) per row F_k."""
+        return self.each_many(np.asarray(a, float)[None], faces)[0]
+
+    def each_many(self, a: np.ndarray, faces: np.ndarray, lanes=None) -> np.ndarray:
+        """(L, k): dist²(F_k, cone(A_l)) for each of the L matrices ``a`` (L, d, m), solved as one
+        batch. ``lanes``: each A_l's key for the remembered passive sets (several searches in
+        lockstep keep their own; default None, one shared). A key without sets of its own starts
+        from the shared ones; each key then keeps the sets of its last A_l."""
         a = np.asarray(a, float)
         faces = np.asarray(faces, float)
+        n_a, d, m = a.shape
         k = len(faces)
         if k == 0:
-            return np.zeros(0)
-        d, m = a.shape
-        if self._passive is not None and len(self._passive[0]) == k and self._passive[2] < m:
-            idx, used = self._passive[0].copy(), self._passive[1].copy()
-            remembered = True
-        else:
-            idx, used = np.zeros((k, d), int), np.zeros((k, d), bool)
-            remembered = False
-        dist = self._active_set(a, faces, idx, used, remembered)
+            return np.zeros((n_a, 0))
+        lanes = [None] * n_a if lanes is None else list(lanes)
+        idx, used = np.zeros((n_a * k, d), int), np.zeros((n_a * k, d), bool)
+        remembered = np.zeros(n_a * k, bool)  # rows that start from a remembered set
+        for g, key in enumerate(lanes):
+            sets = self._passive.get(key, self._passive.get(None))
+            if sets is not None and len(sets[0]) == k and sets[2] < m:
+                idx[g * k:(g + 1) * k], used[g * k:(g + 1) * k] = sets[0], sets[1]
+                remembered[g * k:(g + 1) * k] = True
+        # each row's matrix, and its right-hand side
+        of, rhs = (None, faces) if n_a == 1 else (np.repeat(np.arange(n_a), k), np.tile(faces, (n_a, 1)))
+        dist = self._active_set(a, of, rhs, idx, used, remembered)
         todo = np.flatnonzero(np.isnan(dist))
         for i in todo:
-            lam_i, res = nnls(a, faces[i])
+            lam_i, res = nnls(a[0 if of is None else of[i]], rhs[i])
             dist[i] = res * res
             q = np.flatnonzero(lam_i > 0)[:d]
             idx[i], used[i] = 0, False
             idx[i, :len(q)], used[i, :len(q)] = q, True
         self.cold_solves += len(todo)
-        self._passive = (idx, used, int(idx[used].max()) if used.any() else -1)
-        return dist
+        for g, key in enumerate(lanes):
+            ig, ug = idx[g * k:(g + 1) * k], used[g * k:(g + 1) * k]
+            self._passive[key] = (ig, ug, int(ig[ug].max()) if ug.any() else -1)
+        return dist.reshape(n_a, k)
 
-    def _active_set(self, a, faces, idx, used, remembered: bool) -> np.ndarray:
-        """Lawson–Hanson, batched over the rows, from each row's remembered passive set (``idx``,
-        ``used``: updated in place). Distances where the KKT test proves the optimum, NaN where a
-        row did not get there within its steps (or its set filled up or went singular)."""
+    def _active_set(self, a, of, faces, idx, used, remembered) -> np.ndarray:
+        """Lawson–Hanson, batched over the rows (row i: A = a[of[i]], or a[0] when ``of`` is None;
+        right-hand side faces[i]), from each row's remembered passive set (``idx``, ``used``:
+        updated in place). Distances where the KKT test proves the optimum, NaN where a row did
+        not get there within its steps (or its set filled up or went singular)."""
         k, p = idx.shape
-        dist, z, grad = self._warm(a, faces, idx, used)
-        if remembered:
-            self.warm_hits += int(np.count_nonzero(~np.isnan(dist)))
+        dist, z, grad = self._warm(a, of, faces, idx, used)
+        self.warm_hits += int(np.count_nonzero(~np.isnan(dist) & remembered))
         live = np.flatnonzero(np.isnan(dist))
         x = np.zeros((k, p))
         has_x = np.zeros(k, bool)  # x: a feasible point (λ > 0 on the set) to step back towards
-        m = a.shape[1]
+        m = a.shape[2]
         for _ in range(STEPS_PER_DIMENSION * p):
             if not _worth_a_step(len(live), p, m):
                 break
@@ -143,18 +156,20 @@ class ConeDistances:
                 xl[g, slot] = 0.0
             used[live], x[live], has_x[live] = u, xl, hx
             live = live[~full]  # a full set that is not optimal: nnls decides
-            dt, z[live], grad[live] = self._warm(a, faces[live], idx[live], used[live])
+            dt, z[live], grad[live] = self._warm(a, None if of is None else of[live], faces[live], idx[live],
+                                                 used[live])
             dist[live] = dt
             self.repaired += int(np.count_nonzero(~np.isnan(dt)))
             live = live[np.isnan(dt)]
         return dist
 
     @staticmethod
-    def _warm(a, faces, idx, used):
-        """(distances, λ, Aᵀr) of least squares on each row's columns idx[used]: the distance where
-        the KKT conditions prove it the NNLS optimum, NaN elsewhere."""
+    def _warm(a, of, faces, idx, used):
+        """(distances, λ, Aᵀr) of least squares on each row's columns idx[used] of its A = a[of]:
+        the distance where the KKT conditions prove it the NNLS optimum, NaN elsewhere."""
         k, p = idx.shape
-        cols = a.T[idx] * used[:, :, None]  # (k, p, d): the passive columns, zero padding
+        one = of is None  # one A for every row: the arithmetic of a single matrix (r @ A below)
+        cols = (a[0].T[idx] if one else a.transpose(0, 2, 1)[of[:, None], idx]) * used[:, :, None]  # (k, p, d)
         gram = cols @ cols.transpose(0, 2, 1)  # (k, p, p)
         gram += _eye(p)[None] * (~used)[:, :, None]  # identity on the padding: λ = 0 there
         rhs = np.einsum("kpd,kd->kp", cols, faces)
@@ -166,6 +181,6 @@ class ConeDistances:
                 with contextlib.suppress(np.linalg.LinAlgError):
                     lam[i] = np.linalg.solve(gram[i], rhs[i])
         r = faces - np.einsum("kpd,kp->kd", cols, lam)
-        grad = r @ a  # (k, m): Aᵀr per row
+        grad = r @ a[0] if one else np.einsum("kd,kdm->km", r, a[of])  # (k, m): Aᵀr per row
         ok = ((lam > 0) | ~used).all(axis=1) & (grad.max(axis=1) <= KKT_TOL)  # methods: cheaper than np.all/np.max
         return np.where(ok, np.einsum("kd,kd->k", r, r), np.nan), lam, grad

@@ -20,7 +20,10 @@ the rest). f̂_k are the unit face normals, so every face counts alike.
 
 Search (the paper: "try as many initial values as possible"): a grid over Φ — the tilt of the
 principal direction u from the contact normal, the widths and the heights — with the
-constraints as penalties, then Nelder–Mead from the best few grid points.
+constraints as penalties, then Nelder–Mead from the best few grid points. In 2D the grid is
+evaluated as one batch (one boundary, generalised-normal and cone-distance call for all its
+candidates) and the Nelder–Mead starts run in lockstep (:func:`_nelder_mead`, scipy's method step
+for step as a generator; :func:`_in_lockstep`), each start keeping its own warm start.
 
 2D joints are n- or z-type profiles (:class:`profiles.PlanarProfile`); 3D joints the n- or
 z-type bicubic patch over a rectangle inscribed in the contact (:class:`profiles.BicubicPatch`),
@@ -506,6 +509,12 @@ class Objective:
     def __call__(self, rows) -> float:
         return float(self._weights @ self._distances.each(rows.T, self._targets))
 
+    def many(self, rows, lanes=None) -> list[float]:
+        """The objective of each candidate's rows (L, m, d) in one batch; ``lanes``: each
+        candidate's search, for the cone distances' warm start (:meth:`ConeDistances.each_many`)."""
+        each = self._distances.each_many(np.asarray(rows).transpose(0, 2, 1), self._targets, lanes)
+        return [float(self._weights @ d) for d in each]
+
 
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
@@ -532,54 +541,73 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     evals = [0]
     steps = np.arange(float(n_samples))
 
+    def evaluate_many(kind, zs, penalty=PENALTY, lanes=None):
+        """(score, info) of each candidate z; the boundary, the generalised normals and the cone
+        distances of all of them in one batch (``lanes``: as :meth:`Objective.many`)."""
+        out = [(math.inf, None)] * len(zs)
+        built = []  # (position, profile, samples, normals, their removal direction, violation so far)
+        needs = []
+        for i, z in enumerate(zs):
+            evals[0] += 1
+            tilt = z[0] if fixed_tilt is None else fixed_tilt
+            if abs(tilt) > math.radians(max_tilt_deg) + 1e-12:
+                continue
+            try:
+                prof = planar_profile(ps, tilt, kind, z[1:])
+            except ValueError:
+                continue
+            xs, pts, nrm = _profile_samples(prof, steps)
+            ctrl = prof.nodes[0]
+            viol = sum(max(0.0, min_width - g) ** 2 for g in np.diff(ctrl).tolist()) / span ** 2
+            # exact extremes of the offset (spline overshoot included) within each part's depth along n̂:
+            # the boundary-distance samples alone are unsigned and can step over a thin far wall
+            lo, hi = prof.offset_range()
+            c = abs(math.cos(tilt))
+            viol += (max(0.0, hi * c - (ps.depth_b - margin)) ** 2
+                     + max(0.0, -lo * c - (ps.depth_a - margin)) ** 2) / span ** 2
+            # a milling tool (or a clearance offset) of radius r must fit every concave bend: |κ| ≤ 1/r
+            if radius > 0:
+                kappa = np.abs(prof.curvature_term(xs)) / (1.0 + prof.slope(xs) ** 2) ** 1.5
+                viol += float(np.sum(np.maximum(kappa * radius - 1.0, 0.0) ** 2)) / len(xs)
+            # the margin away from the flat ends; on them at least END_CLEARANCE × the distance to
+            # the end (the end itself lies on the union's boundary)
+            need = np.minimum(margin, END_CLEARANCE * np.minimum(xs, prof.a - xs))
+            need[(xs > ctrl[1]) & (xs < ctrl[-2])] = margin
+            needs.append(need)
+            ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
+            built.append((i, prof, pts, nrm, ee, viol))
+        if not built:
+            return out
+        n = len(steps)
+        pts_all = np.concatenate([b[2] for b in built])
+        short = ps.boundary.shortfall(pts_all, np.concatenate(needs)).reshape(len(built), n)
+        rows_all = planar_generalized_normals(pts_all, np.concatenate([b[3] for b in built]), system.basis,
+                                              system.ref, system.scale).reshape(len(built), n, 3)
+        dists = objective.many(rows_all, None if lanes is None else [lanes[b[0]] for b in built])
+        for (i, prof, pts, nrm, ee, viol), sf, rows, dist in zip(built, short, rows_all, dists):
+            viol += float(np.sum(sf ** 2)) / span ** 2
+            aim = viol
+            if alpha_deg is not None:
+                # n̂·e is unimodal in the slope y' (largest where n̂ ∥ e), so its minimum over the whole
+                # profile is at the samples or at y''s exact extremes: between two samples of a sharp
+                # 4 mm joint the flank turned 0.02° past α, and its brick missed α on the solids
+                s_ext = np.array(prof.slope_range())
+                n_ext = (np.outer(-s_ext, prof.frame.ex) + prof.frame.ey) / np.sqrt(1.0 + s_ext ** 2)[:, None]
+                ne = np.concatenate([nrm @ ee, n_ext @ ee])
+                viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
+                aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
+            score = dist + penalty * aim + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
+            out[i] = (score, (prof, pts, nrm, rows, dist, viol))
+        return out
+
     def evaluate(kind, z, penalty=PENALTY):
-        evals[0] += 1
-        tilt = z[0] if fixed_tilt is None else fixed_tilt
-        if abs(tilt) > math.radians(max_tilt_deg) + 1e-12:
-            return math.inf, None
-        try:
-            prof = planar_profile(ps, tilt, kind, z[1:])
-        except ValueError:
-            return math.inf, None
-        xs, pts, nrm = _profile_samples(prof, steps)
-        ctrl = prof.nodes[0]
-        viol = sum(max(0.0, min_width - g) ** 2 for g in np.diff(ctrl).tolist()) / span ** 2
-        # exact extremes of the offset (spline overshoot included) within each part's depth along n̂:
-        # the boundary-distance samples alone are unsigned and can step over a thin far wall
-        lo, hi = prof.offset_range()
-        c = abs(math.cos(tilt))
-        viol += (max(0.0, hi * c - (ps.depth_b - margin)) ** 2
-                 + max(0.0, -lo * c - (ps.depth_a - margin)) ** 2) / span ** 2
-        # a milling tool (or a clearance offset) of radius r must fit every concave bend: |κ| ≤ 1/r
-        if radius > 0:
-            kappa = np.abs(prof.curvature_term(xs)) / (1.0 + prof.slope(xs) ** 2) ** 1.5
-            viol += float(np.sum(np.maximum(kappa * radius - 1.0, 0.0) ** 2)) / len(xs)
-        # the margin away from the flat ends; on them at least END_CLEARANCE × the distance to
-        # the end (the end itself lies on the union's boundary)
-        need = np.minimum(margin, END_CLEARANCE * np.minimum(xs, prof.a - xs))
-        need[(xs > ctrl[1]) & (xs < ctrl[-2])] = margin
-        viol += float(np.sum(ps.boundary.shortfall(pts, need) ** 2)) / span ** 2
-        ee = prof.frame.ey if e is None else e  # a free removal direction: along the joint's own u
-        aim = viol
-        if alpha_deg is not None:
-            # n̂·e is unimodal in the slope y' (largest where n̂ ∥ e), so its minimum over the whole
-            # profile is at the samples or at y''s exact extremes: between two samples of a sharp
-            # 4 mm joint the flank turned 0.02° past α, and its brick missed α on the solids
-            s_ext = np.array(prof.slope_range())
-            n_ext = (np.outer(-s_ext, prof.frame.ex) + prof.frame.ey) / np.sqrt(1.0 + s_ext ** 2)[:, None]
-            ne = np.concatenate([nrm @ ee, n_ext @ ee])
-            viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
-            aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
-        rows = planar_generalized_normals(pts, nrm, system.basis, system.ref, system.scale)
-        dist = objective(rows)
-        score = dist + penalty * aim + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
-        return score, (prof, pts, nrm, rows, dist, viol)
+        return evaluate_many(kind, [z], penalty)[0]
 
     tilt_max = math.radians(max_tilt_deg)
     hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
     found = None
     for kind in kinds:  # the simpler n-type first; a z-type only when it does better
-        rz = _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt)
+        rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt)
         if rz is None:
             continue
         if found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3]):
@@ -604,9 +632,11 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     return rz
 
 
-def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):
+def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):
     """Grid over (tilt, widths, heights), then Nelder–Mead from the ``refine`` best points
-    (the tilt only on the grid's one value when it is fixed)."""
+    (the tilt only on the grid's one value when it is fixed). The grid is evaluated as one batch,
+    and the Nelder–Mead searches run in lockstep, each step's points of all of them in one batch
+    (:func:`_in_lockstep`)."""
     n_int = 4 if kind == N_TYPE else 5
     wmax = (span - (n_int - 2) * min_width) / 2
     if wmax <= min_width:
@@ -614,33 +644,113 @@ def _search(kind, evaluate, span, min_width, tilt_max, hmax, grid, refine, fixed
     tilts = np.linspace(-tilt_max, tilt_max, 2 * grid + 1) if fixed_tilt is None else np.array([fixed_tilt])
     ws = np.linspace(min_width, wmax, grid)
     hs = np.linspace(-hmax, hmax, 2 * grid + 1)
-    best = []
+    cands = []
     for t in tilts:
         for w1 in ws:
             for w2 in ws:
                 if kind == N_TYPE:
-                    cands = [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
+                    cands += [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
                 else:
-                    cands = [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
-                for z in cands:
-                    val, info = evaluate(kind, np.array(z))
-                    best.append((_rank(val, info), val, np.array(z)))
-    if not best:
+                    cands += [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
+    if not cands:
         return None
-    best.sort(key=lambda b: b[0])
-    best = [(val, z) for _, val, z in best]
+    zs = [np.array(z) for z in cands]
+    best = sorted(((_rank(*vi), vi, z) for vi, z in zip(evaluate_many(kind, zs), zs)), key=lambda b: b[0])[:refine]
+    scale = np.array([tilt_max] + [span] * (len(zs[0]) - 1))
+
+    def values(ys, lanes):
+        return [v for v, _ in evaluate_many(kind, [y * scale for y in ys], lanes=lanes)]
+
+    found = _in_lockstep([_nelder_mead(z / scale, xatol=1e-4, fatol=1e-10, maxiter=NM_MAXITER) for _, _, z in best],
+                         values)
     results = []
-    for val, z in best[:refine]:
-        scale = np.array([tilt_max] + [span] * (len(z) - 1))
-        res = minimize(lambda y, sc=scale: evaluate(kind, y * sc)[0], z / scale, method="Nelder-Mead",
-                       options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": NM_MAXITER})
-        zz = res.x * scale
-        v, info = evaluate(kind, zz)
-        if info is None or v > val:
-            zz = z
-            v, info = evaluate(kind, z)
-        results.append((v, kind, zz, info))
+    for (_, (val, info), z), (x, _) in zip(best, found):
+        zz = x * scale
+        v, info2 = evaluate_many(kind, [zz])[0]
+        if info2 is None or v > val:
+            zz, v, info2 = z, val, info
+        results.append((v, kind, zz, info2))
     return min(results, key=lambda r: _rank(r[0], r[3]))
+
+
+def _nelder_mead(x0, xatol: float, fatol: float, maxiter: int):
+    """scipy's Nelder–Mead (``minimize(method="Nelder-Mead")``: not adaptive, no bounds, only an
+    iteration cap) step for step, as a generator: it yields the points it needs, (k, N), is sent
+    their values, and returns (x, f). scipy's own calls the function one point at a time; this lets
+    several searches share batches (:func:`_in_lockstep`). Its initial simplex and its shrink steps
+    ask for all their points at once (they do not depend on each other's values)."""
+    rho, chi, psi, sigma = 1.0, 2.0, 0.5, 0.5
+    x0 = np.asarray(x0, float).flatten()
+    n = len(x0)
+    sim = np.empty((n + 1, n))
+    sim[0] = x0
+    for k in range(n):
+        y = np.array(x0, copy=True)
+        y[k] = (1 + 0.05) * y[k] if y[k] != 0 else 0.00025
+        sim[k + 1] = y
+    fsim = np.array((yield sim.copy()), float)
+    for _ in range(2):  # scipy sorts twice (an unstable sort: ties may swap)
+        ind = np.argsort(fsim)
+        sim, fsim = np.take(sim, ind, 0), np.take(fsim, ind, 0)
+    iterations = 1
+    while iterations < maxiter:
+        if np.max(np.ravel(np.abs(sim[1:] - sim[0]))) <= xatol and np.max(np.abs(fsim[0] - fsim[1:])) <= fatol:
+            break
+        xbar = np.add.reduce(sim[:-1], 0) / n
+        xr = (1 + rho) * xbar - rho * sim[-1]
+        fxr = (yield xr[None])[0]
+        shrink = False
+        if fxr < fsim[0]:
+            xe = (1 + rho * chi) * xbar - rho * chi * sim[-1]
+            fxe = (yield xe[None])[0]
+            sim[-1], fsim[-1] = (xe, fxe) if fxe < fxr else (xr, fxr)
+        elif fxr < fsim[-2]:
+            sim[-1], fsim[-1] = xr, fxr
+        elif fxr < fsim[-1]:  # outside contraction
+            xc = (1 + psi * rho) * xbar - psi * rho * sim[-1]
+            fxc = (yield xc[None])[0]
+            if fxc <= fxr:
+                sim[-1], fsim[-1] = xc, fxc
+            else:
+                shrink = True
+        else:  # inside contraction
+            xcc = (1 - psi) * xbar + psi * sim[-1]
+            fxcc = (yield xcc[None])[0]
+            if fxcc < fsim[-1]:
+                sim[-1], fsim[-1] = xcc, fxcc
+            else:
+                shrink = True
+        if shrink:
+            sim[1:] = sim[0] + sigma * (sim[1:] - sim[0])
+            fsim[1:] = yield sim[1:].copy()
+        iterations += 1
+        ind = np.argsort(fsim)
+        sim, fsim = np.take(sim, ind, 0), np.take(fsim, ind, 0)
+    return sim[0], float(np.min(fsim))
+
+
+def _in_lockstep(searches, values) -> list:
+    """Run generator searches (:func:`_nelder_mead`) together: at each step the points every
+    unfinished search asks for are evaluated by one ``values(points, lanes)`` call (``lanes``:
+    each point's search) and sent back. Returns each search's result."""
+    results = [None] * len(searches)
+    asks = {}
+    for i, g in enumerate(searches):
+        asks[i] = next(g)
+    while asks:
+        order = list(asks)
+        lanes = [i for i in order for _ in range(len(asks[i]))]
+        vals = values([y for i in order for y in asks[i]], lanes)
+        at, nxt = 0, {}
+        for i in order:
+            k = len(asks[i])
+            try:
+                nxt[i] = searches[i].send(vals[at:at + k])
+            except StopIteration as done:
+                results[i] = done.value
+            at += k
+        asks = nxt
+    return results
 
 
 def _polish_feasible(found, evaluate_z, scale):

@@ -60,3 +60,29 @@ def test_inside_and_polar_right_hand_sides():
         assert cd(a, faces) == pytest.approx(expect, abs=1e-15)
     assert cd.warm_hits == 6
     assert cd(a, np.zeros((0, 3))) == 0.0
+
+
+@pytest.mark.parametrize("dim, m", [(3, 50), (6, 120)])
+def test_a_batch_of_moving_cones_in_lanes_equals_nnls_and_keeps_each_lanes_warm_start(dim, m):
+    """Three cones moving apart, solved as one batch per step, each in its own lane: every
+    distance equals nnls, and each lane's rows are proved optimal from its own previous sets (a
+    shared memory would hand each lane the last cone's sets, far from its own)."""
+    rng = np.random.default_rng(10 + dim)
+    bases = []
+    for shift in (2.0, -1.0, 0.5):
+        b = rng.normal(size=(dim, m))
+        b[0] += shift
+        bases.append(b)
+    faces = rng.normal(size=(30, dim))
+    faces /= np.linalg.norm(faces, axis=1, keepdims=True)
+    cd = ConeDistances()
+    for step in range(40):
+        batch = np.array([b + 1e-3 * (step % 5) * rng.normal(size=b.shape) for b in bases])
+        each = cd.each_many(batch, faces, lanes=["x", "y", "z"])
+        ref = np.array([[nnls(a, f)[1] ** 2 for f in faces] for a in batch])
+        assert each.shape == (3, len(faces))
+        assert np.allclose(each, ref, rtol=1e-10, atol=1e-14)
+    assert cd.warm_hits > 0.5 * 40 * 3 * len(faces)
+    # one matrix through each_many is each(): the same arithmetic, to the bit
+    a = bases[0]
+    assert np.array_equal(ConeDistances().each_many(a[None], faces)[0], ConeDistances().each(a, faces))
