@@ -13,7 +13,9 @@ candidate count, so that two versions of the realiser can be compared to the bit
 Measured (session 12, one after the other on one VM): 15 realisations, 11 394 candidates, the
 same file to the bit; at 9fcf4b4 (before that session's changes) 5.67 s, 0.498 ms per candidate;
 at 9d6dc60 3.98 s, 0.349 ms. Earlier quieter runs of the same code: 5.1 s and 3.9–4.4 s. The VM's
-run-to-run noise is 10–30 %: compare runs made one after the other.
+run-to-run noise is 10–30 %: compare runs made one after the other. Session 14 (the grid as one
+batch, a joint's Nelder–Mead starts in lockstep), three pairs with ``--repeat 3``: 4.68 / 4.55 /
+4.13 s at 2465e37, 4.13 / 3.52 / 3.42 s after, the same file.
 
 ``--3d`` captures the first 3 ``realise_patch`` calls of the Horse-sized case (small contacts:
 ``MeshDistance``) and of the single-key sphere (``BoundaryDistance``) instead.
