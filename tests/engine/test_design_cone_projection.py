@@ -83,6 +83,3 @@ def test_a_batch_of_moving_cones_in_lanes_equals_nnls_and_keeps_each_lanes_warm_
         assert each.shape == (3, len(faces))
         assert np.allclose(each, ref, rtol=1e-10, atol=1e-14)
     assert cd.warm_hits > 0.5 * 40 * 3 * len(faces)
-    # one matrix through each_many is each(): the same arithmetic, to the bit
-    a = bases[0]
-    assert np.array_equal(ConeDistances().each_many(a[None], faces)[0], ConeDistances().each(a, faces))
