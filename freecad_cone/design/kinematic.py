@@ -8,8 +8,9 @@ a_k = t_k × n̂) is a polyhedral cone; per tangent k (one in 2D, two in 3D), at
   g_hi = sin β_hi n̂ − cos β_hi t_k;
 * rotational faces — θ_lo v_n ≤ ω_k ≤ θ_hi v_n for the rotation ω_k about a_k (the paper's
   rectangle/cuboid section): generalised normals −θ_lo n̂ + a_k (a moment) and θ_hi n̂ − a_k.
-  θ < 0 < θ is a push at a lever arm 1/|θ|; a θ of the "wrong" sign is a hook, which is what lets
-  a joint resist toppling with no other contact;
+  θ_lo < 0 < θ_hi is a push along n̂ at a lever arm 1/|θ| (beyond the contact's ends: at its
+  ends θ is the flat contact's). In 2D, where the parts' depths are known (``reach``), the arm is
+  bounded by what a joint can realise (:func:`rotational_reach`);
 * 3D also twist faces — n̂ ± τ times a moment about n̂ (τ = 0: no twist restraint, as a flat contact);
 * plus n̂ at the contact's corners, the flat contact's own faces (the joint keeps flat ends).
 
@@ -73,6 +74,42 @@ APERTURE_WEIGHT = 1e-6
 #: a phase-1 optimum short of equilibrium but with a relative energy below this is polished
 #: without the aperture term
 POLISH_ENERGY = 1e-5
+
+
+@dataclass(frozen=True)
+class SiteReach:
+    """What a 2D joint at a site can reach (mm): ``height``, its largest height along n̂ (the
+    realiser's bound, the parts' depth less the margin), and ``beyond`` (low end, high end), how
+    far the union of the two parts goes on past the contact's ends along its tangent."""
+
+    height: float
+    beyond: tuple[float, float]
+
+
+def rotational_reach(height: float, beyond: float, half: float, sin_ag, cos_ag):
+    """The realisable lever arm of a rotational face at the contact end ``half`` mm from the
+    centre, as a constraint q · a ≥ b on its lever fraction q = |θ| · half / L (1 at the flat
+    contact's end): returns (a, b). ``sin_ag``, ``cos_ag``: sin and cos of α + γ, with γ = ∠(n̂, e)
+    for the removal direction e (numbers or casadi expressions: the constraint is smooth in e).
+
+    The face is a push along n̂ whose line of action lies D = half / q from the centre. A joint
+    whose normals keep within 90° − α of e carries it only with a flat stretch there or with
+    normals tilted both ways from n̂, and those tilted away from e have at most 90° − α − γ to
+    spare. Two flanks ``height`` apart along n̂, one tilted φ₁ towards e and one φ₂ away, move the
+    line of action height / (cot φ₁ + cot φ₂) past the points they stand on, and those lie at most
+    ``beyond`` past the end. With every normal within 90° of n̂ (no undercut of the contact line,
+    φ₁ ≤ 90°) that is D ≤ half + beyond + height · cot(α + γ): the bound used here. At γ = 90° − α
+    (and nothing beyond) it is the flat contact in rotation, q = 1. Undercuts (φ₁ up to
+    90° − α + γ) allow up to height / (tan(α + γ) − tan(γ − α)).
+
+    Measured with the realiser alone, each site asked to carry one such push (session 15, α 5°;
+    tests/engine/test_design_lever_arms.py): on two 20 × 20 blocks side by side (height 18.4 mm,
+    nothing beyond the ends) it carried a push 30 mm past the end at γ 20° (bound 39.5; 45 mm missed), 30 mm
+    at γ 45° (bound 15.4; 40 mm missed by 0.048), 10 mm at γ 60° (8.6), 1 mm at γ 70° (4.9: 2 mm
+    missed by 0.04), none at γ 85° (0). On a side contact of the 30° bonded tower (10 mm, height
+    19.5 mm) 14 mm at γ 45° (bound 16.3; 16 mm missed by 0.12). So the bound is about what the n-
+    and z-type profiles reach up to γ ≈ 60°, and more than they reach at steeper removal directions."""
+    return (1.0 + beyond / half) * sin_ag + (height / half) * cos_ag, sin_ag
 
 
 @dataclass
@@ -213,8 +250,14 @@ class KinematicDesign:
     def __init__(self, system: StaticSystem, kept_system: StaticSystem | None, report: SiteReport,
                  sequence: list[str], alpha_deg: float | None, min_aperture_deg: float = MIN_APERTURE_DEG,
                  min_rotation_fraction: float = MIN_ROTATION_FRACTION, lower: dict[int, SiteCone] | None = None,
-                 movable: Sequence[str] | None = None, hessian: str = "exact"):
+                 movable: Sequence[str] | None = None, hessian: str = "exact",
+                 reach: dict[int, SiteReach] | None = None, own_u: Sequence[str] = ()):
+        """``reach``: per site index, what its 2D joint can reach (bounds V̄'s lever arms,
+        :func:`rotational_reach`); ``own_u``: parts whose joint the realiser lets come out along
+        its own u rather than the removal direction (there γ = 0, the most the bound allows)."""
         self.system, self.kept, self.report = system, kept_system, report
+        self.reach = reach or {}
+        self.own_u = set(own_u)
         # parts that need a removal direction: the system's free parts, unless some parts are held
         # for the statics but must still go in (the key of an interlocking assembly)
         self.movable = list(movable) if movable is not None else None
@@ -453,6 +496,9 @@ class KinematicDesign:
             for c, _ in self.report.kept:
                 if c.part_b in dirs:
                     cons(ca.dot(ca.DM(c.normal), dirs[c.part_b]), sa, ca.inf)
+            if sysm.planar:
+                for s in self.sites:
+                    self._lever_arms(s, params[s.index], dirs.get(s.part_b), cons)
 
         # energies (force form, Eq. 8) per load case
         energy = 0
@@ -564,6 +610,27 @@ class KinematicDesign:
             v = v - (v @ e3) * e3
         nv = np.linalg.norm(v)
         return v / nv if nv > 1e-12 else np.array(self.system.basis[0] if self.system.planar else [0.0, 0.0, 1.0])
+
+    def _lever_arms(self, s: JointSite, ps: dict, e, cons) -> None:
+        """V̄'s rotational faces within the lever arms a joint can realise (:func:`rotational_reach`),
+        for e and −e's reflection about n̂ alike: the bound is the tighter for the larger |t·e|."""
+        r = self.reach.get(s.index)
+        if r is None:
+            return
+        sa, cb = math.sin(self.alpha), math.cos(self.alpha)
+        lo_x, hi_x = s.extents[0]
+        L = self.system.scale
+        q_lo = -ps["theta_lo"][0] * (hi_x / L)  # the face at the high end (θ_lo = −L / hi_x there)
+        q_hi = ps["theta_hi"][0] * (-lo_x / L)
+        if e is None or s.part_b in self.own_u:
+            c, te = 1.0, 0.0
+        else:
+            c, te = ca.dot(ca.DM(s.normal), e), ca.dot(ca.DM(s.tangents[0]), e)
+        for sign in ((1.0, -1.0) if not isinstance(te, float) else (1.0,)):
+            sin_ag, cos_ag = sa * c + cb * sign * te, cb * c - sa * sign * te
+            for q, half, beyond in ((q_lo, hi_x, r.beyond[1]), (q_hi, -lo_x, r.beyond[0])):
+                a, b = rotational_reach(r.height, beyond, half, sin_ag, cos_ag)
+                cons(q * a - b, 0.0, ca.inf)
 
     def _assemblable(self, cones: list[SiteCone], directions: dict[str, np.ndarray], tol: float = 1e-6) -> bool:
         sa = math.sin(self.alpha)

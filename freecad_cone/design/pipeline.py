@@ -43,6 +43,7 @@ from .kinematic import (
     KinematicDesign,
     KinematicResult,
     SiteCone,
+    SiteReach,
     load_cases,
     push_apart_case,
     tilted_gravities,
@@ -50,6 +51,7 @@ from .kinematic import (
 from .profiles import N_TYPE, Z_TYPE
 from .realize import (
     MARGIN_FRACTION,
+    MAX_TILT_DEG,
     BoundaryDistance,
     LoopDistance,
     MeshDistance,
@@ -83,6 +85,11 @@ SIDE_CONTACT_COS = math.cos(math.radians(45.0))  # a side (wall-like) contact: |
 #: part of it unsampled, and switched some of the sphere's later joints too (one fewer built)
 EXACT_MARGIN_FRACTION = 0.5
 MESH_DEFLECTION = 0.05  # of the 3D boundary's step: the triangles' chord error
+#: 2D: a joint searches a finer grid when it misses its wrench (``realise_planar(escalate=True)``)
+#: only if that wrench is at least this fraction of the largest any joint carries: smaller ones are
+#: mostly IPOPT's residue (multipliers ~1e-8 within its bound relaxation; on the Tree-like puzzle
+#: 1.5e-6 of the largest), which no joint need carry and none of these can
+ESCALATE_WRENCH_FRACTION = 1e-3
 
 
 @dataclass
@@ -257,6 +264,20 @@ def _depths(site: JointSite, shape_a, shape_b) -> tuple[float, float]:
     return max(0.0, da), max(0.0, db)
 
 
+def _reach(site: JointSite, shape_a, shape_b) -> SiteReach:
+    """What a 2D joint at the site can reach, for the kinematic design's lever arms: the
+    realiser's height bound, and how far the parts' bounding boxes go on past the contact's ends
+    (at most as far as a bump of that height tilted by MAX_TILT_DEG leans)."""
+    from .solids import bbox_corners
+
+    height = max(0.0, min(_depths(site, shape_a, shape_b)) - MARGIN_FRACTION * site.span)
+    along = (np.vstack([bbox_corners(shape_a), bbox_corners(shape_b)]) - site.centre) @ site.tangents[0]
+    lo_x, hi_x = site.extents[0]
+    lean = height * math.tan(math.radians(MAX_TILT_DEG))
+    return SiteReach(height, (min(lean, max(0.0, lo_x - float(along.min()))),
+                              min(lean, max(0.0, float(along.max()) - hi_x))))
+
+
 def _planar_site(site: JointSite, union, axis, spacing, shape_a, shape_b) -> PlanarSite:
     loops = section_loops(union, site.centre, axis, spacing)
     if not loops:
@@ -386,6 +407,14 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         gset = set(structure.grounded)
         stages = [gset | set(free[:k]) for k in range(1, len(free) + 1)]
 
+    # a part held by one joint alone (towards earlier parts): the realiser lets it come out along
+    # that joint's own u (make_job)
+    towards_earlier: dict[str, int] = {}
+    for part_b in [st.part_b for st in report.sites] + [c.part_b for c, _ in report.kept]:
+        towards_earlier[part_b] = towards_earlier.get(part_b, 0) + 1
+    lone = {n for n, k in towards_earlier.items() if k == 1}
+    reach = ({st.index: _reach(st, original[st.part_a], original[st.part_b]) for st in report.sites}
+             if planar else None)
     lower: dict[int, SiteCone] = {}
     rectangles: dict[int, tuple] = {}  # 3D: each site's inscribed rectangle, from its first realisation
     kin_struct = structure
@@ -401,7 +430,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         if movable is not None and not kin_struct.grounded:
             movable = movable[1:]  # the base goes in first, against nothing
         kd = KinematicDesign(system, kept_sys, report, seq, alpha_deg, lower=lower, movable=movable,
-                             hessian="exact" if key is None else "limited-memory")
+                             hessian="exact" if key is None else "limited-memory", reach=reach, own_u=lone)
         if key is not None:
             cases = robust = [push_apart_case(system)]
         else:
@@ -424,20 +453,17 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         current = dict(original)
         joints = []
 
-        towards_earlier = {}
-        for c in kin.cones:
-            towards_earlier[c.site.part_b] = towards_earlier.get(c.site.part_b, 0) + 1
-        for c, _ in report.kept:
-            towards_earlier[c.part_b] = towards_earlier.get(c.part_b, 0) + 1
-        lone = {n for n, k in towards_earlier.items() if k == 1}
-
         shared_u: dict[tuple[str, str], np.ndarray] = {}
+        carried = {i: max((float(np.linalg.norm(w)) for w in ws), default=0.0) for i, ws in kin.wrenches.items()}
+        strongest = max(carried.values(), default=0.0)
 
-        def make_job(cone, system=system, kin=kin, lone=lone, current=current, shared_u=shared_u):
+        def make_job(cone, system=system, kin=kin, current=current, shared_u=shared_u, carried=carried,
+                     strongest=strongest):
             """The site's job without its OCC part (the union and its boundary samples: the worker's)."""
             site = cone.site
             a, b = site.part_a, site.part_b
-            opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius} if planar
+            opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius,
+                     "escalate": carried.get(site.index, 0.0) > ESCALATE_WRENCH_FRACTION * strongest} if planar
                     else {"n_samples": samples_3d, "kinds": kinds_3d})
             # a part held by this joint alone may come out along the joint's own u, whatever
             # the kinematic design's direction (its box model cannot tell which way a hook opens)

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from scipy.optimize import linprog, minimize
+from scipy.optimize import linprog, minimize, nnls
 from scipy.spatial import cKDTree
 
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D, generalized_normals, planar_generalized_normals
@@ -77,6 +77,12 @@ GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 #: smaller sharpness decides), and searching it doubled those joints' realisation time
 Z_WORTH_DISTANCE = 1e-4
 FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
+#: 2D, with ``escalate``: a joint whose best candidate still misses one of its wrenches by more
+#: than this (distance of the unit wrench to the joint's cone) is searched once more on a grid one
+#: step finer. The search is not mirror-symmetric: on the Tree-like puzzle one of two mirror-image
+#: arm joints found its hook (wrench distance 0) and the other did not (0.19; 0 on the finer grid),
+#: and the design took 4 iterations instead of 1
+ESCALATE_DISTANCE = 0.05
 FACE_WEIGHT = 1e-2
 #: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
 #: ~1/PENALTY, and on the 14-brick 30° tower joints ended at flanks 4.998° from the removal
@@ -519,9 +525,11 @@ class Objective:
 def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, direction, alpha_deg: float | None,
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
-                   refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None) -> Realisation:
+                   refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
+                   escalate: bool = False) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
-    (Fig. 8: one u for all of them), instead of searching the tilt."""
+    (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate``: search a finer
+    grid when the best joint still misses a wrench (:data:`ESCALATE_DISTANCE`)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
@@ -605,15 +613,19 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
 
     tilt_max = math.radians(max_tilt_deg)
     hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
-    found = None
-    for kind in kinds:  # the simpler n-type first; a z-type only when it does better
-        rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt)
-        if rz is None:
-            continue
-        if found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3]):
-            found = rz
-        if found[3][4] <= Z_WORTH_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
-            break
+
+    def best_of_kinds(g, found=None):
+        for kind in kinds:  # the simpler n-type first; a z-type only when it does better
+            rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, g, refine, fixed_tilt)
+            if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
+                found = rz
+            if found is not None and found[3][4] <= Z_WORTH_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
+                break
+        return found
+
+    found = best_of_kinds(grid)
+    if escalate and found is not None and _worst_wrench_distance(found[3][3], wr, wrenches) > ESCALATE_DISTANCE:
+        found = best_of_kinds(grid + 1, found)
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     if found[3][5] > POLISH_VIOLATION:
@@ -630,6 +642,13 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
+
+
+def _worst_wrench_distance(rows, targets_, wrenches) -> float:
+    """The largest distance of a unit wrench (not the margin cones about it: the first rows of
+    :func:`targets`' wrenches) to the cone of ``rows``."""
+    count = sum(1 for w in (wrenches or []) if np.linalg.norm(w) > 1e-9)
+    return max((nnls(rows.T, w)[1] for w in targets_[:count]), default=0.0)
 
 
 def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):
