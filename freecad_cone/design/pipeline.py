@@ -85,7 +85,7 @@ SIDE_CONTACT_COS = math.cos(math.radians(45.0))  # a side (wall-like) contact: |
 #: part of it unsampled, and switched some of the sphere's later joints too (one fewer built)
 EXACT_MARGIN_FRACTION = 0.5
 MESH_DEFLECTION = 0.05  # of the 3D boundary's step: the triangles' chord error
-#: 2D: a joint searches a finer grid when it misses its wrench (``realise_planar(escalate=True)``)
+#: 2D: a joint searches a finer grid when it misses a wrench (``realise_planar(escalate_from=…)``)
 #: only if that wrench is at least this fraction of the largest any joint carries: smaller ones are
 #: mostly IPOPT's residue (multipliers ~1e-8 within its bound relaxation; on the Tree-like puzzle
 #: 1.5e-6 of the largest), which no joint need carry and none of these can
@@ -454,17 +454,15 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         joints = []
 
         shared_u: dict[tuple[str, str], np.ndarray] = {}
-        carried = {i: max((float(np.linalg.norm(w)) for w in ws), default=0.0) for i, ws in kin.wrenches.items()}
-        strongest = max(carried.values(), default=0.0)
+        least = ESCALATE_WRENCH_FRACTION * max((float(np.linalg.norm(w)) for ws in kin.wrenches.values() for w in ws),
+                                               default=0.0)
 
-        def make_job(cone, system=system, kin=kin, current=current, shared_u=shared_u, carried=carried,
-                     strongest=strongest):
+        def make_job(cone, system=system, kin=kin, current=current, shared_u=shared_u, least=least):
             """The site's job without its OCC part (the union and its boundary samples: the worker's)."""
             site = cone.site
             a, b = site.part_a, site.part_b
-            opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius,
-                     "escalate": carried.get(site.index, 0.0) > ESCALATE_WRENCH_FRACTION * strongest} if planar
-                    else {"n_samples": samples_3d, "kinds": kinds_3d})
+            opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius, "escalate_from": least}
+                    if planar else {"n_samples": samples_3d, "kinds": kinds_3d})
             # a part held by this joint alone may come out along the joint's own u, whatever
             # the kinematic design's direction (its box model cannot tell which way a hook opens)
             direction = None if b in lone else kin.directions.get(b)

@@ -526,10 +526,11 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
-                   escalate: bool = False) -> Realisation:
+                   escalate_from: float | None = None) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
-    (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate``: search a finer
-    grid when the best joint still misses a wrench (:data:`ESCALATE_DISTANCE`)."""
+    (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
+    finer grid when the best joint still misses a wrench at least this large (norm;
+    :data:`ESCALATE_DISTANCE`)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
@@ -624,7 +625,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         return found
 
     found = best_of_kinds(grid)
-    if escalate and found is not None and _worst_wrench_distance(found[3][3], wr, wrenches) > ESCALATE_DISTANCE:
+    if (escalate_from is not None and found is not None
+            and _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from) > ESCALATE_DISTANCE):
         found = best_of_kinds(grid + 1, found)
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
@@ -644,11 +646,12 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     return rz
 
 
-def _worst_wrench_distance(rows, targets_, wrenches) -> float:
-    """The largest distance of a unit wrench (not the margin cones about it: the first rows of
-    :func:`targets`' wrenches) to the cone of ``rows``."""
-    count = sum(1 for w in (wrenches or []) if np.linalg.norm(w) > 1e-9)
-    return max((nnls(rows.T, w)[1] for w in targets_[:count]), default=0.0)
+def _worst_wrench_distance(rows, targets_, wrenches, least: float) -> float:
+    """The largest distance to the cone of ``rows`` of a unit wrench whose norm is at least
+    ``least`` (the wrenches themselves, not the margin cones about them: the first rows of
+    :func:`targets`' wrenches)."""
+    norms = [n for n in (float(np.linalg.norm(w)) for w in (wrenches or [])) if n > 1e-9]
+    return max((nnls(rows.T, u)[1] for u, n in zip(targets_, norms) if n >= least), default=0.0)
 
 
 def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):
