@@ -345,13 +345,23 @@ def test_tree_like_puzzle_is_designed_into_equilibrium():
     Tree): the branches hang on the trunk by vertical contacts and fall with planar ones. Until
     session 7 it was designed into neither equilibrium nor assemblability: its 4 mm contacts
     between two corners had no feasible joint (the boundary samples' chord error exceeded their
-    margin), and splits grew OCC's tolerances until volumes missed the 1e-6 check."""
+    margin), and splits grew OCC's tolerances until volumes missed the 1e-6 check. Until session
+    15 it took 4 iterations: the kinematic design asked joints for pushes beyond what they can
+    reach (``kinematic.rotational_reach``), and of the two mirror-image arm joints one found its
+    hook and the other did not (``realize.ESCALATE_DISTANCE``)."""
     shapes = prisms_from_polygons(DS.tree(), 10.0)
     r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, workers=2)
     assert not r.equilibrium_before and r.energy_before > 0.1
     assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert r.iterations == 1 and len(r.energy_history) == 1
     assert len(r.joints) == 10
     assert all(d["half_angle_deg"] >= 10.0 for d in r.disassembly_after.values())
+    arms = [j for j in r.joints if {j.site.part_a, j.site.part_b} in ({"t1", "la"}, {"t1", "ra"})]
+    assert len(arms) == 2
+    for j in arms:  # each arm hangs on its joint alone: the joint carries the arm's whole wrench
+        for w in r.kinematic.wrenches[j.site.index]:
+            assert np.linalg.norm(w) > 0.1
+            assert nnls(j.realisation.rows.T, w / np.linalg.norm(w))[1] < 1e-6
     _assert_solids_sound(r, shapes)
 
 
