@@ -45,9 +45,7 @@ def section_loops(shape, origin, normal, spacing: float, curve_refine: int = 4) 
     ShapeAnalysis_FreeBounds; each wire walked with BRepTools_WireExplorer, which orients edges).
     Curved edges (earlier joints) are sampled ``curve_refine`` times denser: a polyline's chord
     error there is ~ step² / (8 r), (1/16 of it at 4×), where on lines it is none."""
-    from OCP.BRepTools import BRepTools_WireExplorer
     from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
-    from OCP.TopAbs import TopAbs_REVERSED
     from OCP.TopTools import TopTools_HSequenceOfShape
 
     # the constructor builds the section (PerformNow): no second Build()
@@ -59,17 +57,61 @@ def section_loops(shape, origin, normal, spacing: float, curve_refine: int = 4) 
         exp.Next()
     wires = TopTools_HSequenceOfShape()
     ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges, 1e-6, False, wires)
+    loops = [_wire_points(TopoDS.Wire_s(wires.Value(i)), spacing, curve_refine) for i in range(1, wires.Length() + 1)]
+    return [lp for lp in loops if len(lp)]
+
+
+def cap_loops(shape, origin, axis, spacing: float, curve_refine: int = 4) -> list[np.ndarray] | None:
+    """A prism's section through ``origin`` across ``axis``, from its cap: the boundary of its one
+    planar face farthest along ``axis``, moved into the plane through ``origin``. A prism's
+    section is its cap's outline, so these are the curves :func:`section_loops` finds, without
+    OCC's section Boolean (0.14 s a joint on the 14-brick tower, 14 % of its design). None when
+    the shape has no single cap face there (not a prism, or caps OCC left in pieces)."""
+    from OCP.GeomAbs import GeomAbs_Plane
+    from OCP.TopAbs import TopAbs_WIRE
+
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    caps = []
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        face = TopoDS.Face_s(exp.Current())
+        surf = BRepAdaptor_Surface(face)
+        if surf.GetType() == GeomAbs_Plane:
+            d = surf.Plane().Axis().Direction()
+            if abs(d.X() * a[0] + d.Y() * a[1] + d.Z() * a[2]) > 1.0 - 1e-9:
+                loc = surf.Plane().Location()
+                caps.append((float(np.array([loc.X(), loc.Y(), loc.Z()]) @ a), face))
+        exp.Next()
+    if not caps:
+        return None
+    top = max(level for level, _ in caps)
+    at_top = [f for level, f in caps if top - level <= 1e-6]
+    if len(at_top) != 1:
+        return None
+    shift = (float(np.asarray(origin, float) @ a) - top) * a
     loops = []
-    for i in range(1, wires.Length() + 1):
-        pts = []
-        we = BRepTools_WireExplorer(TopoDS.Wire_s(wires.Value(i)))
-        while we.More():
-            e = _edge_points(we.Current(), spacing, curve_refine)
-            pts.append(e[::-1] if we.Current().Orientation() == TopAbs_REVERSED else e)
-            we.Next()
-        if pts:
-            loops.append(np.vstack(pts))
+    wexp = TopExp_Explorer(at_top[0], TopAbs_WIRE)
+    while wexp.More():
+        pts = _wire_points(TopoDS.Wire_s(wexp.Current()), spacing, curve_refine, at_top[0])
+        if len(pts):
+            loops.append(pts + shift)
+        wexp.Next()
     return loops
+
+
+def _wire_points(wire, spacing: float, curve_refine: int, face=None) -> np.ndarray:
+    """The wire's edges in order (BRepTools_WireExplorer orients them), each sampled by
+    :func:`_edge_points`, as one array."""
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.TopAbs import TopAbs_REVERSED
+
+    pts = []
+    we = BRepTools_WireExplorer(wire) if face is None else BRepTools_WireExplorer(wire, face)
+    while we.More():
+        e = _edge_points(we.Current(), spacing, curve_refine)
+        pts.append(e[::-1] if we.Current().Orientation() == TopAbs_REVERSED else e)
+        we.Next()
+    return np.vstack(pts) if pts else np.zeros((0, 3))
 
 
 class PlanarRegion:

@@ -35,7 +35,7 @@ from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
 from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density, prism_axis_of_shapes
 from ..occ import is_occ_error
-from .boundary import PlanarRegion, SurfaceSide, section_loops, surface_boundary, surface_triangles
+from .boundary import PlanarRegion, SurfaceSide, cap_loops, section_loops, surface_boundary, surface_triangles
 from .joint_cone import planar_exact_cone
 from .kinematic import (
     HEARTBEAT_S,
@@ -279,7 +279,7 @@ def _reach(site: JointSite, shape_a, shape_b) -> SiteReach:
 
 
 def _planar_site(site: JointSite, union, axis, spacing, shape_a, shape_b) -> PlanarSite:
-    loops = section_loops(union, site.centre, axis, spacing)
+    loops = cap_loops(union, site.centre, axis, spacing) or section_loops(union, site.centre, axis, spacing)
     if not loops:
         raise ModelError(f"the plane of the joint {site.part_a}-{site.part_b} does not cut the parts")
     region = PlanarRegion(loops, site.tangents[0], site.normal)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from freecad_cone.design.boundary import PlanarRegion, section_loops
+from freecad_cone.design.boundary import PlanarRegion, cap_loops, section_loops
 from freecad_cone.design.realize import BoundaryDistance, LoopDistance
 from freecad_cone.design.solids import fuse
 from freecad_cone.motion.samples import box
@@ -93,6 +93,31 @@ def test_curved_edges_are_sampled_finer_than_lines():
     exact = LoopDistance(loops)
     q = np.array([[0.0, 5.0, 0.0], [2.0, 5.0, 1.0]])
     np.testing.assert_allclose(exact(q), [5.0, 5.0 - np.hypot(2.0, 1.0)], atol=2e-3)
+
+
+def test_a_prisms_cap_gives_its_section_without_the_section_boolean():
+    """The bricks and a cylinder on a box (curved edges): the cap's outline, moved to the section
+    plane, is the section's (every point of each on the other's loops within their chord error);
+    a shape with no single cap across the axis (tilted; two prisms side by side) gives None."""
+    import cadquery as cq
+
+    from freecad_cone.motion.samples import rotated
+
+    cyl = cq.Solid.makeCylinder(6.0, 10.0, cq.Vector(10, 0, 10), cq.Vector(0, 1, 0))
+    axis = (0.0, 1.0, 0.0)
+    for union, origin, chord in ((_bricks(), (38.0, 5.0, 10.0), 1e-12),
+                                 (cq.Solid.makeBox(20.0, 10.0, 10.0).fuse(cyl).clean().wrapped, (10.0, 4.0, 5.0),
+                                  0.25 ** 2 / (8 * 6.0))):
+        cut = section_loops(union, origin, axis, 1.0)
+        cap = cap_loops(union, origin, axis, 1.0)
+        assert len(cap) == len(cut) == 1
+        assert np.allclose(np.vstack(cap)[:, 1], origin[1])
+        assert np.abs(LoopDistance(cut)(np.vstack(cap))).max() <= chord + 1e-9
+        assert np.abs(LoopDistance(cap)(np.vstack(cut))).max() <= chord + 1e-9
+    tilted = rotated(box(0.0, 0.0, 0.0, 20.0, 10.0, 10.0), (1, 0, 0), 10.0).wrapped
+    assert cap_loops(tilted, (10.0, 5.0, 5.0), axis, 1.0) is None
+    apart = cq.Compound.makeCompound([cq.Solid.makeBox(5, 10, 5), cq.Solid.makeBox(5, 10, 5, cq.Vector(10, 0, 0))])
+    assert cap_loops(apart.wrapped, (2.0, 5.0, 2.0), axis, 1.0) is None
 
 
 def _leg():
