@@ -88,7 +88,8 @@ MESH_DEFLECTION = 0.05  # of the 3D boundary's step: the triangles' chord error
 #: 2D: a joint searches a finer grid when it misses a wrench (``realise_planar(escalate_from=…)``)
 #: only if that wrench is at least this fraction of the largest any joint carries: smaller ones are
 #: mostly IPOPT's residue (multipliers ~1e-8 within its bound relaxation; on the Tree-like puzzle
-#: 1.5e-6 of the largest), which no joint need carry and none of these can
+#: 1.5e-6 of the largest), which no joint need carry and none of these can. A joint whose every
+#: wrench is below it carries no load and is searched as an n-type only
 ESCALATE_WRENCH_FRACTION = 1e-3
 
 
@@ -463,6 +464,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             a, b = site.part_a, site.part_b
             opts = ({"kinds": kinds, "n_samples": samples_2d, "min_radius": min_radius, "escalate_from": least}
                     if planar else {"n_samples": samples_3d, "kinds": kinds_3d})
+            if planar and joint_type == "auto" and all(np.linalg.norm(w) < least
+                                                         for w in kin.wrenches.get(site.index) or []):
+                # a joint that carries no load: its V̄ only breaks ties, and the z-type (searched when
+                # the n-type misses V̄) cost the 14-brick towers 10–14 % of their time for no verdict
+                opts["kinds"] = (N_TYPE,)
             # a part held by this joint alone may come out along the joint's own u, whatever
             # the kinematic design's direction (its box model cannot tell which way a hook opens)
             direction = None if b in lone else kin.directions.get(b)

@@ -340,6 +340,25 @@ def test_bonded_tower_with_side_contacts_is_designed_into_equilibrium():
     _assert_solids_sound(r, shapes)
 
 
+def test_the_paper_size_30_degree_bonded_tower_is_designed_in_one_iteration():
+    """MOCCA's Leaning Tower size (14 bricks in running bond, 27 joints) at 30 degrees. Until
+    session 15 its first iteration left the four bricks above a side joint falling (that joint was
+    asked to carry a pure couple, V̄'s θ_lo = 0) and it took 2 iterations; with the lever arms
+    bounded by what a joint can reach it takes one. Joints that carry no load are n-types."""
+    from freecad_cone.design.pipeline import ESCALATE_WRENCH_FRACTION
+
+    shapes = prisms_from_polygons(DS.bonded_tower(7, 30.0), 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=ALPHA)
+    assert not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert r.iterations == 1 and len(r.joints) == 27
+    assert all(d["half_angle_deg"] >= ALPHA for d in r.disassembly_after.values())
+    least = ESCALATE_WRENCH_FRACTION * max(np.linalg.norm(w) for ws in r.kinematic.wrenches.values() for w in ws)
+    unloaded = [j for j in r.joints if all(np.linalg.norm(w) < least for w in r.kinematic.wrenches[j.site.index])]
+    assert unloaded and all(j.realisation.kind == "n" for j in unloaded)
+    _assert_solids_sound(r, shapes)
+
+
 def test_tree_like_puzzle_is_designed_into_equilibrium():
     """A MOCCA Fig. 18-like puzzle of our own geometry (7 parts, 10 contacts, alpha 10 as MOCCA's
     Tree): the branches hang on the trunk by vertical contacts and fall with planar ones. Until
