@@ -66,6 +66,13 @@ POLISH_VIOLATION = 1e-8
 MIN_RADIUS = 0.0
 MAX_RADIUS_FRACTION = 0.05
 NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
+#: 2D: a Nelder–Mead start stops once its best value has gained no more than 1e-7 + 1e-5·|best| in
+#: 30 iterations. Its simplex tolerances (xatol 1e-4, fatol 1e-10) almost never stopped it: on the
+#: 10° bonded tower 85 % of its 66 starts ran to the 250-iteration cap, their last 100 iterations
+#: gaining a median 2.8e-6. With this stop the bench designs (6- and 14-brick towers, Tree, stack,
+#: scarecrow α 10°, leaning pair) evaluate 16–44 % fewer candidates, with the same verdicts and
+#: iterations, their sharpest realised cones within 0.35° and their mean ones within 2.1° (session 15)
+NM_STALL = (30, 1e-7, 1e-5)
 #: 3D: Nelder–Mead from this many best grid points per rectangle. With 1 the sphere's design hung
 #: on which of two equal rectangles a contact got (assemblable with rounding's choice, not with
 #: the other, nor with the best of both); with 2 and every equal rectangle searched it is, all 12
@@ -683,7 +690,8 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
     def values(ys, lanes):
         return [v for v, _ in evaluate_many(kind, [y * scale for y in ys], lanes=lanes)]
 
-    found = _in_lockstep([_nelder_mead(z / scale, xatol=1e-4, fatol=1e-10, maxiter=NM_MAXITER) for _, _, z in best],
+    found = _in_lockstep([_nelder_mead(z / scale, xatol=1e-4, fatol=1e-10, maxiter=NM_MAXITER, stall=NM_STALL)
+                          for _, _, z in best],
                          values)
     results = []
     for (_, (val, info), z), (x, _) in zip(best, found):
@@ -695,12 +703,15 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
     return min(results, key=lambda r: _rank(r[0], r[3]))
 
 
-def _nelder_mead(x0, xatol: float, fatol: float, maxiter: int):
+def _nelder_mead(x0, xatol: float, fatol: float, maxiter: int, stall=None):
     """scipy's Nelder–Mead (``minimize(method="Nelder-Mead")``: not adaptive, no bounds, only an
     iteration cap) step for step, as a generator: it yields the points it needs, (k, N), is sent
     their values, and returns (x, f). scipy's own calls the function one point at a time; this lets
     several searches share batches (:func:`_in_lockstep`). Its initial simplex and its shrink steps
-    ask for all their points at once (they do not depend on each other's values)."""
+    ask for all their points at once (they do not depend on each other's values).
+
+    ``stall`` = (k, abs, rel), beyond scipy: stop when the best value has gained no more than
+    abs + rel·|best| in the last k iterations (:data:`NM_STALL`)."""
     rho, chi, psi, sigma = 1.0, 2.0, 0.5, 0.5
     x0 = np.asarray(x0, float).flatten()
     n = len(x0)
@@ -715,8 +726,12 @@ def _nelder_mead(x0, xatol: float, fatol: float, maxiter: int):
         ind = np.argsort(fsim)
         sim, fsim = np.take(sim, ind, 0), np.take(fsim, ind, 0)
     iterations = 1
+    bests = [fsim[0]]
     while iterations < maxiter:
         if np.max(np.ravel(np.abs(sim[1:] - sim[0]))) <= xatol and np.max(np.abs(fsim[0] - fsim[1:])) <= fatol:
+            break
+        if stall is not None and len(bests) > stall[0] and \
+                bests[-1 - stall[0]] - fsim[0] <= stall[1] + stall[2] * abs(fsim[0]):
             break
         xbar = np.add.reduce(sim[:-1], 0) / n
         xr = (1 + rho) * xbar - rho * sim[-1]
@@ -748,6 +763,7 @@ def _nelder_mead(x0, xatol: float, fatol: float, maxiter: int):
         iterations += 1
         ind = np.argsort(fsim)
         sim, fsim = np.take(sim, ind, 0), np.take(fsim, ind, 0)
+        bests.append(fsim[0])
     return sim[0], float(np.min(fsim))
 
 

@@ -93,3 +93,24 @@ def test_a_joints_grid_in_one_batch_and_its_starts_in_lockstep_give_the_joints_o
         assert (x.kind, x.params, x.feasible, x.evaluations) == (y.kind, y.params, y.feasible, y.evaluations)
         assert x.distance == pytest.approx(y.distance, rel=1e-9, abs=1e-15)
     assert sum(r.evaluations for r in batched) > 2000
+
+
+def test_a_start_that_stalls_stops_and_one_that_gains_runs_on():
+    """``stall`` = (k, abs, rel): on a flat function the search stops after k iterations (each a
+    reflection, an inside contraction and a shrink: 1 + 3k requests with the first simplex); on
+    Rosenbrock, which gains every few iterations until it converges, it ends where scipy does."""
+    flat = _nelder_mead(np.array([1.0, 2.0]), 1e-4, 1e-10, NM_MAXITER, stall=(5, 0.0, 0.0))
+    requests = 0
+    try:
+        pts = next(flat)
+        while True:
+            requests += 1
+            pts = flat.send(np.ones(len(pts)))
+    except StopIteration:
+        pass
+    assert requests == 1 + 3 * 5
+    x0 = np.array([-1.2, 1.0])
+    ref = minimize(rosen, x0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": NM_MAXITER})
+    (x, f), = _in_lockstep([_nelder_mead(x0, 1e-4, 1e-10, NM_MAXITER, stall=(30, 1e-7, 1e-5))],
+                           lambda ys, lanes: [rosen(y) for y in ys])
+    assert f == pytest.approx(ref.fun, abs=1e-6) and np.allclose(x, ref.x, atol=1e-3)
