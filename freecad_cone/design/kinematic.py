@@ -104,11 +104,12 @@ def rotational_reach(height: float, beyond: float, half: float, sin_ag, cos_ag):
 
     Measured with the realiser alone, each site asked to carry one such push (session 15, α 5°;
     tests/engine/test_design_lever_arms.py): on two 20 × 20 blocks side by side (height 18.4 mm,
-    nothing beyond the ends) it carried a push 30 mm past the end at γ 20° (bound 39.5; 45 mm missed), 30 mm
-    at γ 45° (bound 15.4; 40 mm missed by 0.048), 10 mm at γ 60° (8.6), 1 mm at γ 70° (4.9: 2 mm
-    missed by 0.04), none at γ 85° (0). On a side contact of the 30° bonded tower (10 mm, height
-    19.5 mm) 14 mm at γ 45° (bound 16.3; 16 mm missed by 0.12). So the bound is about what the n-
-    and z-type profiles reach up to γ ≈ 60°, and more than they reach at steeper removal directions."""
+    nothing beyond the ends) it carried a push 30 mm past the end at γ 20° (bound 39.5; 45 mm
+    missed), 30 mm at γ 45° (bound 15.4; 40 mm missed by 0.048), 10 mm at γ 60° (8.6), 1 mm at
+    γ 70° (4.9: 2 mm missed by 0.04), none at γ 85° (0). On a side contact of the 30° bonded tower
+    (10 mm, height 19.5 mm) 14 mm at γ 45° (bound 16.3; 16 mm missed by 0.12). So the bound is
+    about what the n- and z-type profiles reach up to γ ≈ 60°, and more than they reach at steeper
+    removal directions."""
     return (1.0 + beyond / half) * sin_ag + (height / half) * cos_ag, sin_ag
 
 

@@ -84,7 +84,7 @@ GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 #: smaller sharpness decides), and searching it doubled those joints' realisation time
 Z_WORTH_DISTANCE = 1e-4
 FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
-#: 2D, with ``escalate``: a joint whose best candidate still misses one of its wrenches by more
+#: 2D, with ``escalate_from``: a joint whose best candidate still misses one of its wrenches by more
 #: than this (distance of the unit wrench to the joint's cone) is searched once more on a grid one
 #: step finer. The search is not mirror-symmetric: on the Tree-like puzzle one of two mirror-image
 #: arm joints found its hook (wrench distance 0) and the other did not (0.19; 0 on the finer grid),
