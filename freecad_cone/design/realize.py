@@ -622,12 +622,22 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     tilt_max = math.radians(max_tilt_deg)
     hmax = max(0.0, min(ps.depth_a, ps.depth_b) - margin)
 
+    loaded = escalate_from is not None and any(np.linalg.norm(w) >= escalate_from for w in wrenches or [])
+
+    def good_enough(found):
+        """Met V̄ (Σ dist, faces and wrenches), or, for a joint that carries a load, every wrench
+        (the faces then only break ties), and feasible."""
+        if found is None or found[3][5] > FEASIBLE_VIOLATION:
+            return False
+        return found[3][4] <= Z_WORTH_DISTANCE or (
+            loaded and _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from) <= GOOD_DISTANCE)
+
     def best_of_kinds(g, found=None):
         for kind in kinds:  # the simpler n-type first; a z-type only when it does better
             rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, g, refine, fixed_tilt)
             if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
                 found = rz
-            if found is not None and found[3][4] <= Z_WORTH_DISTANCE and found[3][5] <= FEASIBLE_VIOLATION:
+            if good_enough(found):
                 break
         return found
 

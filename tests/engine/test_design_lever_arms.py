@@ -51,6 +51,10 @@ def _side_contact():
 def _push_past_the_end(side_contact, gamma_deg, past_mm) -> float:
     """The realiser's best joint for one push along n̂ ``past_mm`` past the high end, with the
     removal direction γ from n̂: the distance of that push to the joint's cone."""
+    return _realise_push(side_contact, gamma_deg, past_mm)[1]
+
+
+def _realise_push(side_contact, gamma_deg, past_mm, **kw):
     site, ps, system, _ = side_contact
     lo_x, hi_x = site.extents[0]
     L = system.scale
@@ -60,8 +64,8 @@ def _push_past_the_end(side_contact, gamma_deg, past_mm) -> float:
     e = math.cos(g) * site.normal + math.sin(g) * site.tangents[0]
     p = site.centre + (hi_x + past_mm) * site.tangents[0]
     w = planar_generalized_normals([p], [site.normal], system.basis, system.ref, system.scale)[0]
-    rz = realise_planar(flat, ps, system, e, ALPHA, wrenches=[w])
-    return float(nnls(rz.rows.T, w / np.linalg.norm(w))[1])
+    rz = realise_planar(flat, ps, system, e, ALPHA, wrenches=[w], **kw)
+    return rz, float(nnls(rz.rows.T, w / np.linalg.norm(w))[1])
 
 
 def test_the_reach_of_a_side_contact_is_its_depth_less_the_margin(side_contact):
@@ -97,6 +101,16 @@ def test_with_the_removal_direction_at_alpha_from_the_contact_no_push_past_the_e
     no joint does, its normals can tilt only towards e."""
     assert _push_past_the_end(side_contact, 90.0 - ALPHA, 0.0) < 1e-6
     assert _push_past_the_end(side_contact, 90.0 - ALPHA, 2.0) > 1e-2
+
+
+def test_a_loaded_joint_whose_n_type_carries_its_load_is_not_searched_as_a_z_type(side_contact):
+    """With ``escalate_from`` (the pipeline's), the n-type's carrying every wrench is enough: V̄'s
+    faces, which the z-type might meet better, only break ties there. A push at the contact's end:
+    the n-type carries it and misses the faces by ~1e-3, more than Z_WORTH_DISTANCE."""
+    both, d_both = _realise_push(side_contact, 45.0, 0.0)
+    n_only, d_n = _realise_push(side_contact, 45.0, 0.0, escalate_from=0.0)
+    assert d_both < 1e-6 and d_n < 1e-6
+    assert n_only.kind == "n" and n_only.evaluations < 0.7 * both.evaluations
 
 
 def _violations(kin, reach, L: float) -> list[float]:
