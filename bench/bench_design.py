@@ -1,6 +1,6 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
-    python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~40 s,
+    python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~60 s,
         --quick ~5 s; --sphere adds Fig. 16c, ~50 s; --paper-size the 14-brick towers, the
         Tree-like puzzle and a Horse-sized 3D assembly, ~2 min)
 
@@ -10,7 +10,9 @@ not the paper's 14-part, 28-joint tower; ``--paper-size`` adds towers of that si
 running bond + base, 27 joints) at 10° and 30°, and a Tree-like puzzle (``samples.tree``, our
 own geometry: 7 parts, 10 contacts, α 10° as in MOCCA's Tree) and a 3D assembly of the Horse's
 size (``samples.horse_like``, boxes: 13 parts on a ground slab, 15 contacts). Our Stack is 9
-blocks + base (the paper's has 10 parts).
+blocks + base (the paper's has 10 parts). Our Scarecrow (``samples.scarecrow``) has 4 parts as
+MOCCA's but 3 joints (its 5): each arm hangs on the post alone, and at MOCCA's α = 25° no n- or
+z-type joint holds it (docs/design.md, session 16); it is designed at α = 10° too.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from freecad_cone.design.pipeline import design_assembly  # noqa: E402
 from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_polygons  # noqa: E402
 
 PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04,
+             "scarecrow α 10": 0.08, "scarecrow α 25": 0.08,  # the paper's at α 25 (Table 1)
              "sphere, key +z": 2.98, "bonded tower 10": 0.23, "bonded tower 30": 0.38, "tree-like": 0.37,
              "horse-like (3D)": 9.82}
 
@@ -45,6 +48,8 @@ def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
     for t in (10, 20, 30):
         yield f"leaning tower {t}", DS.leaning_tower(6, t), "base", 5.0
     yield "stack", DS.stack(), "base", None
+    yield "scarecrow α 10", DS.scarecrow(), "base", 10.0
+    yield "scarecrow α 25", DS.scarecrow(), "base", 25.0  # MOCCA's α (Fig. 15): not in equilibrium here
     yield "3D block on a 10° slope", "slope", "slab", 5.0
     yield "3D diagonal overhang", "diagonal", "g", 5.0
 

@@ -58,6 +58,13 @@ ENERGY_TOL = 1e-9  # relative energy counted as equilibrium by the kinematic mod
 #: every bench case gives the same design (300 changed the diagonal overhang's). Single-key
 #: designs (L-BFGS phase 1) keep 3000: at 600 the sphere's design lost its interlocking
 PHASE1_MAX_ITER = 600
+#: ... and it stops (IPOPT's iteration callback) at the first iterate that meets every bound and
+#: constraint within 1e-9 with a relative energy at most this × ENERGY_TOL per load case: the
+#: aperture tie-break kept the energy hovering about 1e-10 after that (0.6e-10 … 1.3e-9 from
+#: iteration 350 to 600 on the 14-brick 30° tower). Phase 2 maximises the apertures from there.
+#: None: run to PHASE1_MAX_ITER (session 16: phase 1 then took 1.3–1.65 s of the 14-brick towers'
+#: ~2.4 s; see docs/design.md, "Phase 1 stops once it has settled")
+PHASE1_STOP = 0.1
 #: seconds between heartbeats while waiting for worker processes (a forked start here, the
 #: joints being built in the pipeline): ``heartbeat()`` lets a GUI repaint and take a cancel
 HEARTBEAT_S = 0.25
@@ -297,10 +304,11 @@ class KinematicDesign:
               initial: KinematicResult | None = None, starts: int = 6, seed: int = 0,
               workers: int = 1, progress=None, heartbeat=None) -> KinematicResult:
         """Multi-start phase 1 (the first start that reaches equilibrium and assemblability wins,
-        else the lowest energy), then phase 2 from it. ``workers`` > 1 solves the next starts in
-        that many forked processes while the earlier ones are judged: the same starts, taken in
-        the same order by the same rule, so the result is the serial one (a relaxed iteration that
-        finds no equilibrium runs all 7 starts, ~1.3 s each on the Horse-sized case).
+        else the lowest energy), then phase 2 from it (on ``robust_cases``, else on ``cases``).
+        ``workers`` > 1 solves the next starts in that many forked processes while the earlier ones
+        are judged: the same starts, taken in the same order by the same rule, so the result is the
+        serial one (a relaxed iteration that finds no equilibrium runs all 7 starts, ~1.3 s each on
+        the Horse-sized case).
         ``progress(k)`` after the k-th start (it may raise to cancel); ``heartbeat()`` about every
         :data:`HEARTBEAT_S`, from IPOPT's iterations in this process and while waiting for a
         forked start (it may raise too)."""
@@ -320,8 +328,10 @@ class KinematicDesign:
                     p1 = r
                 if p1.equilibrium and p1.assemblable:
                     break
-        if not p1.equilibrium or robust_cases is None:
+        if not p1.equilibrium:
             return p1
+        if robust_cases is None:  # no tilt margin asked for: phase 2 on the plain cases
+            robust_cases = cases
         p2 = self._solve(robust_cases, phase=2, initial=p1,
                          max_iter=ROBUST_PHASE2_MAX_ITER if robust_cases is not cases else None)
         # phase 2: feasible, equilibrium kept; the robust one converged, not merely feasible where
@@ -551,8 +561,11 @@ class KinematicDesign:
         if (hessian or self.hessian) != "exact":
             opts["ipopt.hessian_approximation"] = hessian or self.hessian
         beat = None
-        if self._heartbeat is not None:
-            beat = _IterationHeartbeat(X.shape[0], G.shape[0], self._heartbeat)
+        done = None
+        if phase == 1 and max_iter == PHASE1_MAX_ITER and aperture_weight > 0 and PHASE1_STOP is not None:
+            done = self._settled(ca.Function("energy", [X], [energy]), len(cases), lbx, ubx, lbg, ubg)
+        if self._heartbeat is not None or done is not None:
+            beat = _IterationCallback(X.shape[0], G.shape[0], self._heartbeat, done)
             opts["iteration_callback"] = beat
         solver = ca.nlpsol("kinematic", "ipopt", {"x": X, "f": f_obj, "g": G}, opts)
         sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -583,6 +596,22 @@ class KinematicDesign:
         eq = (e_val <= ENERGY_TOL * len(cases)) if phase == 1 else feasible
         wrenches = {i: [np.array(ca.Function("w", [X], [f])(xv)).ravel() for f in fs] for i, fs in wrench_expr.items()}
         return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status, wrenches=wrenches)
+
+    @staticmethod
+    def _settled(energy_fn, n_cases: int, lbx, ubx, lbg, ubg):
+        """Phase 1's stop: the iterate's energy at most PHASE1_STOP × the equilibrium tolerance and
+        every bound and constraint met within 1e-9."""
+        lo_x, hi_x, lo_g, hi_g = (np.asarray(v, float) for v in (lbx, ubx, lbg, ubg))
+        limit = PHASE1_STOP * ENERGY_TOL * n_cases
+
+        def done(x, g) -> bool:
+            if float(energy_fn(x)) > limit:
+                return False
+            viol = max(float(np.max(lo_x - x, initial=0.0)), float(np.max(x - hi_x, initial=0.0)),
+                       float(np.max(lo_g - g, initial=0.0)), float(np.max(g - hi_g, initial=0.0)))
+            return viol <= 1e-9
+
+        return done
 
     # ------------------------------------------------------------------------------------------
     @staticmethod
@@ -653,17 +682,18 @@ def _phase1_forked(start: KinematicResult) -> KinematicResult:
     return design._phase1(cases, start)
 
 
-class _IterationHeartbeat(ca.Callback):
-    """IPOPT's iteration callback (casadi ``iteration_callback``): ``heartbeat()`` at the first
+class _IterationCallback(ca.Callback):
+    """IPOPT's iteration callback (casadi ``iteration_callback``). ``heartbeat()`` at the first
     iteration and then every :data:`HEARTBEAT_S`, so that a GUI stays responsive through a long
-    in-process solve (the sphere's first L-BFGS start and polish, ~20 s). Whatever it raises stops
-    IPOPT (a non-zero return: User_Requested_Stop) and is raised again after the solve. It does
-    not change the iterates (the same solution to the bit, with and without)."""
+    in-process solve (the sphere's first L-BFGS start and polish, ~20 s): whatever it raises stops
+    IPOPT (a non-zero return: User_Requested_Stop) and is raised again after the solve; it does
+    not change the iterates (the same solution to the bit, with and without). ``done(x, g)``
+    (phase 1's :data:`PHASE1_STOP`) stops IPOPT at the first iterate where it is true."""
 
-    def __init__(self, nx: int, ng: int, heartbeat):
+    def __init__(self, nx: int, ng: int, heartbeat, done=None):
         ca.Callback.__init__(self)
-        self.nx, self.ng, self.heartbeat = nx, ng, heartbeat
-        self.error, self.last = None, -math.inf
+        self.nx, self.ng, self.heartbeat, self.done = nx, ng, heartbeat, done
+        self.error, self.last, self.iterations, self.stopped = None, -math.inf, 0, False
         self.construct("heartbeat", {})
 
     def get_n_in(self):
@@ -689,8 +719,13 @@ class _IterationHeartbeat(ca.Callback):
         return ca.Sparsity(0, 0)
 
     def eval(self, arg):
+        self.iterations += 1
+        if self.done is not None and not self.stopped and \
+                self.done(np.array(arg[0]).ravel(), np.array(arg[2]).ravel() if self.ng else np.zeros(0)):
+            self.stopped = True
+            return [1]
         now = time.monotonic()
-        if self.error is None and now - self.last >= HEARTBEAT_S:
+        if self.heartbeat is not None and self.error is None and now - self.last >= HEARTBEAT_S:
             self.last = now
             try:
                 self.heartbeat()

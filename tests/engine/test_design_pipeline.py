@@ -164,6 +164,49 @@ def test_a_robust_phase_2_counts_only_when_ipopt_converged(monkeypatch):
         assert np.array_equal(got.beta_lo, want.beta_lo) and np.array_equal(got.theta_hi, want.theta_hi)
 
 
+def test_phase_1_stops_once_settled_and_phase_2_opens_the_same_cones(monkeypatch):
+    """Three courses of a 30° bonded tower: phase 1 stops at its first feasible iterate with a
+    relative energy ≤ PHASE1_STOP × ENERGY_TOL (User_Requested_Stop) instead of converging; from
+    there phase 2 (here on the plain load case: no robust cases given) maximises the apertures to
+    the same sum as from the converged phase 1."""
+    from freecad_cone.design import kinematic as K
+
+    st = from_polygons(DS.bonded_tower(3, 30.0), grounded=["base"], depth=10.0)
+    system = StaticSystem(st, planar=True)
+    kd = KinematicDesign(system, None, find_sites(st, st.names, planar=True), st.names, ALPHA)
+    cases = load_cases(system, (0, 0, -1), None, None)
+    start = next(iter(kd._starts(None, 6, 0)))
+    stopped = kd._phase1(cases, start)
+    assert stopped.status == "User_Requested_Stop" and stopped.equilibrium
+    assert stopped.energy <= K.PHASE1_STOP * K.ENERGY_TOL
+    early = kd.solve(cases)
+    monkeypatch.setattr(K, "PHASE1_STOP", None)
+    converged = kd._phase1(cases, start)
+    assert converged.status in K.CONVERGED + ("Maximum_Iterations_Exceeded",)
+    late = kd.solve(cases)
+    assert early.equilibrium and early.assemblable and late.equilibrium and late.assemblable
+    apertures = [sum(sum(c.aperture_deg()) for c in k.cones) for k in (early, late)]
+    assert apertures[0] == pytest.approx(apertures[1], rel=1e-6)
+    assert sum(sum(c.aperture_deg()) for c in stopped.cones) < apertures[0] - 100.0  # phase 2 did the opening
+
+
+def test_the_robust_phase_2_of_a_14_brick_tower_converges_after_the_early_phase_1(monkeypatch):
+    """The 10° bonded tower (14 bricks): from phase 1 run to its cap, the robust phase 2 (gravity
+    also tilted 1°) hovered about feasibility to its cap and the plain phase 2 took over; from
+    phase 1 stopped once settled it converges, with the tilt margin."""
+    from freecad_cone.design import kinematic as K
+
+    st = from_polygons(DS.bonded_tower(7, 10.0), grounded=["base"], depth=10.0)
+    system = StaticSystem(st, planar=True)
+    kd = KinematicDesign(system, None, find_sites(st, st.names, planar=True), st.names, ALPHA)
+    cases, robust = load_cases(system, (0, 0, -1), None, None), load_cases(system, (0, 0, -1), K.ROBUST_TILT_DEG, None)
+    kin = kd.solve(cases, robust)
+    assert kin.equilibrium and kin.assemblable and kin.status in K.CONVERGED and not kin.notes
+    monkeypatch.setattr(K, "PHASE1_STOP", None)
+    capped = kd.solve(cases, robust)
+    assert capped.notes and capped.notes[0].startswith("robust phase 2 failed")
+
+
 def test_the_best_iteration_is_kept_not_the_last():
     """A later iteration is not always better (V̄ relaxed to the realised cones can leave the
     kinematic design no equilibrium: the scarecrow at alpha 25 ended at relative energy 0.033
