@@ -189,7 +189,7 @@ def _world_shapes(model: Assembly) -> list[tuple[str, object]]:
 def _structure_of(shapes: dict[str, object], names: list[str], grounded, density, planar_axis, workers: int = 1,
                   heartbeat=None):
     st = from_shapes([(n, shapes[n]) for n in names], grounded, density, workers=workers, heartbeat=heartbeat,
-                     heartbeat_s=HEARTBEAT_S)
+                     heartbeat_s=HEARTBEAT_S, prism_axis=planar_axis)
     if planar_axis is not None and st.prism_axis is None:
         st = replace(st, prism_axis=planar_axis)
     return st

@@ -27,6 +27,9 @@ from .cones import sample_joint
 
 COARSE = 9
 NORMAL_GRID = 17
+#: prisms along a known axis (:func:`curved_contact` ``axis``): samples across the thickness; the
+#: profile gets the rest of the grid (see there)
+PRISM_DEPTH_SAMPLES = 3
 
 
 def _translate(shape, vec):
@@ -177,13 +180,49 @@ def normal_samples(face, n: int = NORMAL_GRID) -> np.ndarray:
     return np.array(out).reshape(-1, 3)
 
 
+def _prism_grid(sampler: _FaceSampler, bounds, axis, samples: int):
+    """(coarse u, coarse v, u, v) sample values for a face swept along ``axis``: one of its
+    parameters runs along the axis (its derivative parallel to it, the normal across it, checked
+    at five points), or None. A planar analysis sees every depth of such a face as the same
+    profile point, so the square grid's m × m samples (29 × 29 for 200) gave it 29 profile points;
+    this gives it ``samples`` / 2 profile points at :data:`PRISM_DEPTH_SAMPLES` depths, with
+    fewer evaluations (300 against 841). The coarse pass runs along the profile at mid-depth: every contact between
+    prisms of one thickness spans the whole thickness."""
+    umin, umax, vmin, vmax = bounds
+    ax = np.asarray(axis, float) / np.linalg.norm(axis)
+    along = None
+    for tu, tv in ((0.1, 0.5), (0.5, 0.5), (0.9, 0.5), (0.5, 0.1), (0.5, 0.9)):
+        u, v = umin + tu * (umax - umin), vmin + tv * (vmax - vmin)
+        props = BRepLProp_SLProps(sampler.adaptor, u, v, 1, 1e-9)
+        if not props.IsNormalDefined():
+            return None
+        n = props.Normal()
+        if abs(n.X() * ax[0] + n.Y() * ax[1] + n.Z() * ax[2]) > 1e-9:
+            return None
+        du, dv = props.D1U(), props.D1V()
+        cos_u = abs(du.X() * ax[0] + du.Y() * ax[1] + du.Z() * ax[2]) / max(du.Magnitude(), 1e-300)
+        cos_v = abs(dv.X() * ax[0] + dv.Y() * ax[1] + dv.Z() * ax[2]) / max(dv.Magnitude(), 1e-300)
+        which = 1 if cos_v > 1 - 1e-9 else 0 if cos_u > 1 - 1e-9 else None
+        if which is None or (along is not None and which != along):
+            return None
+        along = which
+    m = max(12, samples // 2)
+    profile = (umin, umax) if along == 1 else (vmin, vmax)
+    depth = (vmin, vmax) if along == 1 else (umin, umax)
+    coarse_p, coarse_d = np.linspace(*profile, 2 * COARSE), np.array([0.5 * (depth[0] + depth[1])])
+    ps, ds = np.linspace(*profile, m), np.linspace(*depth, PRISM_DEPTH_SAMPLES)
+    return (coarse_p, coarse_d, ps, ds) if along == 1 else (coarse_d, coarse_p, ds, ps)
+
+
 def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: float, diag: float,
-                   shared: bool = False):
+                   shared: bool = False, axis=None):
     """Area contact involving a curved face, by sampling the smaller face and projecting onto the other.
 
     ``shared``: A's and B's faces are one face of the B-rep (``IsSame``, as the two pieces of a
     split share the cut face), so the contact is exactly that face: it is sampled without the
-    projections, which are most of the cost."""
+    projections, which are most of the cost. ``axis``: the parts are prisms of one thickness
+    along it (a planar assembly), so a face swept along it is sampled densely along its profile
+    and at :data:`PRISM_DEPTH_SAMPLES` depths (:func:`_prism_grid`)."""
     swap = fb.area < fa.area and not shared
     src, dst = (fb, fa) if swap else (fa, fb)
     s_src, s_dst = _FaceSampler(src.face), _FaceSampler(dst.face)
@@ -210,23 +249,27 @@ def curved_contact(fa, fb, tol: float, cos_tol: float, samples: int, min_area: f
             return None
         return p, n, jac
 
+    grid = _prism_grid(s_src, (umin, umax, vmin, vmax), axis, samples) if axis is not None else None
+    if grid is None:
+        m = max(12, int(math.ceil(math.sqrt(4 * samples))))
+        grid = (np.linspace(umin, umax, COARSE), np.linspace(vmin, vmax, COARSE),
+                np.linspace(umin, umax, m), np.linspace(vmin, vmax, m))
+    coarse_u, coarse_v, us, vs = grid
     # a coarse pass first: faces that only meet along an edge (most candidate pairs) are rejected
     # cheaply. A contact patch smaller than a coarse cell of the smaller face would be missed.
-    coarse = [(u, v) for u in np.linspace(umin, umax, COARSE) for v in np.linspace(vmin, vmax, COARSE)]
-    if not shared and not any(touching(u, v) is not None for u, v in coarse):
+    if not shared and not any(touching(u, v) is not None for u in coarse_u for v in coarse_v):
         return None
-    m = max(12, int(math.ceil(math.sqrt(4 * samples))))
-    du, dv = (umax - umin) / (m - 1), (vmax - vmin) / (m - 1)
+    du, dv = us[1] - us[0], vs[1] - vs[0]
     pts, nrm, wts = [], [], []
-    for i in range(m):
-        for j in range(m):
-            hit = touching(umin + i * du, vmin + j * dv)
+    for i, u in enumerate(us):
+        for j, v in enumerate(vs):
+            hit = touching(u, v)
             if hit is None:
                 continue
             pts.append(hit[0])
             nrm.append(hit[1])
             # cell weight: half/quarter cells on the parameter boundary
-            w = (0.5 if i in (0, m - 1) else 1.0) * (0.5 if j in (0, m - 1) else 1.0)
+            w = (0.5 if i in (0, len(us) - 1) else 1.0) * (0.5 if j in (0, len(vs) - 1) else 1.0)
             wts.append(hit[2] * du * dv * w)
     if not pts:  # faces that only meet along an edge (e.g. neighbours around a joint) are no candidates
         return None

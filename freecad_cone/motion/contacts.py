@@ -226,7 +226,7 @@ def _face_infos(shape) -> list[_FaceInfo]:
 
 def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None, rel_tol: float = REL_TOL,
                   angle_tol_deg: float = ANGLE_TOL_DEG, samples: int = 200, min_area: float | None = None,
-                  workers: int = 1, heartbeat=None, heartbeat_s: float = 0.25) -> ContactReport:
+                  workers: int = 1, heartbeat=None, heartbeat_s: float = 0.25, prism_axis=None) -> ContactReport:
     """Contacts between every pair of ``(name, shape)`` (OCP shapes in world coordinates).
 
     Planar face pairs: opposite normals within ``angle_tol_deg``, plane distance within ``tol``,
@@ -238,7 +238,9 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
     pair alone, and they are gathered in pair order, so the report is the serial one).
     ``heartbeat()``, if given, is called about every ``heartbeat_s`` while they run (between
     pairs when serial), so that a GUI stays responsive; what it raises ends the search, the
-    processes terminated.
+    processes terminated. ``prism_axis``: the shapes are prisms of one thickness along it (a planar
+    assembly): curved faces swept along it are sampled along their profile
+    (:func:`_occ_contacts.curved_contact`).
     """
     if not shapes:
         return ContactReport()
@@ -252,7 +254,8 @@ def find_contacts(shapes: Sequence[tuple[str, object]], tol: float | None = None
     rep = ContactReport(tolerance=tol, length_scale=diag)
     pairs = [(i, j) for i in range(len(shapes)) for j in range(i + 1, len(shapes))
              if _overlap(boxes[i], boxes[j], report_gap)]
-    finder = _PairContacts(shapes, tol, math.cos(math.radians(angle_tol_deg)), samples, min_area, diag, report_gap)
+    finder = _PairContacts(shapes, tol, math.cos(math.radians(angle_tol_deg)), samples, min_area, diag, report_gap,
+                           prism_axis)
     if workers > 1 and len(pairs) > 1:
         import multiprocessing as mp
 
@@ -285,9 +288,9 @@ class _PairContacts:
     """The contacts of one pair of shapes (``finder(i, j)`` → (contacts, skipped)), each shape's
     face list made once."""
 
-    def __init__(self, shapes, tol, cos_tol, samples, min_area, diag, report_gap):
+    def __init__(self, shapes, tol, cos_tol, samples, min_area, diag, report_gap, prism_axis=None):
         self.shapes, self.tol, self.cos_tol, self.samples = shapes, tol, cos_tol, samples
-        self.min_area, self.diag, self.report_gap = min_area, diag, report_gap
+        self.min_area, self.diag, self.report_gap, self.prism_axis = min_area, diag, report_gap, prism_axis
         self.infos: dict[int, list[_FaceInfo]] = {}
 
     def faces(self, k: int) -> list[_FaceInfo]:
@@ -324,7 +327,7 @@ class _PairContacts:
                     if not shared and -np.min(fa.normals() @ fb.normals().T) < OPPOSITE_PREFILTER:
                         continue
                     res = occ.curved_contact(fa, fb, tol, self.cos_tol, self.samples, self.min_area, self.diag,
-                                             shared)
+                                             shared, self.prism_axis)
                 if res is None:
                     continue
                 if isinstance(res, str):

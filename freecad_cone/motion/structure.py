@@ -198,13 +198,13 @@ def from_polygons(polygons: Mapping[str, Sequence] | Sequence[tuple[str, Sequenc
 def from_shapes(shapes: Sequence[tuple[str, object]], grounded: Iterable[str] = (),
                 density: float | Mapping[str, float] = DEFAULT_DENSITY, tol: float | None = None,
                 rel_tol: float = REL_TOL, samples: int = SAMPLES_3D, workers: int = 1, heartbeat=None,
-                heartbeat_s: float = 0.25) -> Structure:
+                heartbeat_s: float = 0.25, prism_axis=None) -> Structure:
     """OCP shapes (TopoDS_Shape, or anything with ``.wrapped``) in world coordinates; ``workers``,
-    ``heartbeat``: processes for the contacts and a callback while they are found
-    (:func:`~freecad_cone.motion.contacts.find_contacts`)."""
+    ``heartbeat``, ``prism_axis`` (the parts are known to be prisms along it: a sampling hint):
+    as :func:`~freecad_cone.motion.contacts.find_contacts`."""
     shapes = [(n, getattr(s, "wrapped", s)) for n, s in shapes]
     rep = find_contacts(shapes, tol=tol, rel_tol=rel_tol, samples=samples, workers=workers, heartbeat=heartbeat,
-                        heartbeat_s=heartbeat_s)
+                        heartbeat_s=heartbeat_s, prism_axis=prism_axis)
     grounded = set(grounded)
     bodies = []
     for name, shape in shapes:

@@ -299,3 +299,50 @@ def test_points_far_from_a_curved_faces_box_skip_its_projection_and_change_nothi
     # the split box: most of its B-spline face's coarse points lie far from the third box's faces
     # (162 projections → 36); the cone's contact points all lie within each other's boxes
     assert projections[0][0] < 0.5 * projections[0][1] and projections[1][0] == projections[1][1]
+
+
+def test_a_prism_assemblys_swept_joint_face_is_sampled_along_its_profile(monkeypatch):
+    """A box split by a B-spline joint swept along y, beside a third box, the pieces apart (as a
+    worker returns them) and shared: with ``prism_axis`` the joint's contact has the same area
+    (to the square grid's quadrature error) and holds ≥ 50 distinct profile points for the planar
+    analysis instead of 29, from fewer surface evaluations; the third box's contacts are the same."""
+    from freecad_cone.design import solids as DS
+    from freecad_cone.design.profiles import PlanarProfile
+    from freecad_cone.motion import _occ_contacts as O
+    from freecad_cone.motion.cones import planar_generalized_normals
+    from freecad_cone.occ import dump_shapes, load_shapes
+
+    x, y, z = np.eye(3)
+    a, b = DS.box((0, 0, -4), (10, 3, 4)), DS.box((0, 0, 0), (10, 3, 5))
+    prof = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], z, y, "n", (2.0, 1.5, 2.0), ends="clamped")
+    res = DS.split_prism_union(a, b, prof)
+    (pa,), (pb,) = load_shapes(dump_shapes([res.part_a])), load_shapes(dump_shapes([res.part_b]))
+    third = DS.box((10, 0, -4), (4, 3, 9))
+    calls = [0]
+    evaluate = O._FaceSampler.point_normal_jacobian
+
+    def counted(self, u, v):
+        calls[0] += self._plane is None
+        return evaluate(self, u, v)
+
+    monkeypatch.setattr(O._FaceSampler, "point_normal_jacobian", counted)
+    basis = (x, z, y)
+    for pieces in ((res.part_a, res.part_b), (pa, pb)):
+        shapes = [("a", pieces[0]), ("b", pieces[1]), ("c", third)]
+        found = {}
+        for axis in (None, y):
+            calls[0] = 0
+            found[axis is None] = (find_contacts(shapes, prism_axis=axis), calls[0])
+        (square, n_square), (prism, n_prism) = found[True], found[False]
+        assert n_prism < 0.7 * n_square
+        assert [(c.part_a, c.part_b, c.kind) for c in square.contacts] == [(c.part_a, c.part_b, c.kind)
+                                                                           for c in prism.contacts]
+        for s, p in zip(square.contacts, prism.contacts):
+            if s.kind == "planar":
+                assert np.array_equal(s.points, p.points) and s.area == p.area
+                continue
+            assert p.area == pytest.approx(3.0 * prof.length(), rel=2e-4)
+            assert s.area == pytest.approx(3.0 * prof.length(), rel=2e-3)
+            profile_points = [len(np.unique(np.round(planar_generalized_normals(c.points, c.normals, basis), 9),
+                                            axis=0)) for c in (s, p)]
+            assert profile_points[0] <= 29 and profile_points[1] >= 50
