@@ -631,16 +631,25 @@ class SplitResult:
 def fuse(a, b, merge: bool = True) -> TopoDS_Shape:
     """The union of two touching solids, faces of one surface merged (``merge``).
 
-    OCC's fuse sometimes returns an empty shape for solids that share sub-shapes with other
-    solids split before (a sphere's pieces share its edges; seen on the 6-part sphere): then the
-    union is built again from copies, and a union whose volume is not the sum is an error. Faces
+    First with OCC's gluing option (the parts touch), else plainly. OCC's fuse sometimes returns
+    an empty shape for solids that share sub-shapes with other solids split before (a sphere's
+    pieces share its edges; seen on the 6-part sphere): then the union is built again from
+    copies, and a union whose volume is not the sum is an error. Faces
     are merged only when that keeps the volume."""
+    from OCP.BOPAlgo import BOPAlgo_GlueShift
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 
     want = volume(a) + volume(b)
-    for attempt in range(2):
-        x, y = (a, b) if attempt == 0 else (BRepBuilderAPI_Copy(a).Shape(), BRepBuilderAPI_Copy(b).Shape())
-        fused = boolean(BRepAlgoAPI_Fuse(), [x], [y])
+    for attempt in range(3):
+        x, y = (a, b) if attempt < 2 else (BRepBuilderAPI_Copy(a).Shape(), BRepBuilderAPI_Copy(b).Shape())
+        op = BRepAlgoAPI_Fuse()
+        if attempt == 0:
+            # touching solids, whose faces coincide or meet but do not cross: OCC's gluing mode
+            # skips the face–face intersections (one fuse of two 30° tower bricks took 18.5 s
+            # without it, 0.03 s with it, the same 15 faces and volume); an overlap the glue
+            # cannot handle shows in the volume, and the plain fuse is run
+            op.SetGlue(BOPAlgo_GlueShift)
+        fused = boolean(op, [x], [y])
         if fused is None or abs(volume(fused) - want) > 1e-6 * want:
             continue
         if not merge:

@@ -311,3 +311,32 @@ def test_split_pieces_cross_processes_exactly_and_keep_their_shared_face():
     assert shared(a, b) == shared(res.part_a, res.part_b)
     (a1,), (b1,) = load_shapes(dump_shapes([res.part_a])), load_shapes(dump_shapes([res.part_b]))
     assert shared(a1, b1) == 0
+
+
+def test_two_touching_bricks_are_fused_with_occs_gluing_option(monkeypatch):
+    """Two bricks of a 30° bonded tower, each already split by joints with its other neighbours
+    (a design that went another way, session 16; ``data/bonded_tower_bricks_fuse.bin``). OCC's
+    plain fuse of them took 18.5 s (face–face intersections of their B-spline faces); the glued
+    one 0.03 s (bench figures in docs/design.md). The union is one valid solid of their total
+    volume, with the faces the plain fuse gives (15 before merging, 11 after)."""
+    from pathlib import Path
+
+    from OCP.BOPAlgo import BOPAlgo_GlueShift
+    from OCP.TopAbs import TopAbs_SOLID
+
+    from freecad_cone.occ import load_shapes
+
+    a, b = load_shapes((Path(__file__).parent / "data" / "bonded_tower_bricks_fuse.bin").read_bytes())
+    glues, boolean = [], S.boolean
+
+    def recording(op, *args, **kwargs):
+        glues.append(op.Glue())
+        return boolean(op, *args, **kwargs)
+
+    monkeypatch.setattr(S, "boolean", recording)
+    u = S.fuse(a, b)
+    assert glues == [BOPAlgo_GlueShift]  # the glued fuse was taken: no plain one
+    assert S.is_valid(u) and len(S.sub_shapes(u, TopAbs_SOLID)) == 1
+    assert S.volume(u) == pytest.approx(S.volume(a) + S.volume(b), rel=1e-9)
+    assert len(S.sub_shapes(u, S.TopAbs_FACE)) == 11
+    assert len(S.sub_shapes(S.fuse(a, b, merge=False), S.TopAbs_FACE)) == 15

@@ -256,30 +256,43 @@ def test_contacts_found_in_forked_workers_are_the_serial_ones():
         assert np.array_equal(s.points, f.points) and np.array_equal(s.normals, f.normals) and s.area == f.area
 
 
+def _box_split_by_a_joint():
+    """A 10 × 3 × 9 box split at z = 0 by an n-type B-spline joint swept along y (the split's
+    pieces share the joint face), its profile, and a third box beside it."""
+    from freecad_cone.design import solids as DS
+    from freecad_cone.design.profiles import PlanarProfile
+
+    _, y, z = np.eye(3)
+    a, b = DS.box((0, 0, -4), (10, 3, 4)), DS.box((0, 0, 0), (10, 3, 5))
+    prof = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], z, y, "n", (2.0, 1.5, 2.0), ends="clamped")
+    return DS.split_prism_union(a, b, prof), prof, DS.box((10, 0, -4), (4, 3, 9))
+
+
+def _counted_on_curved_faces(monkeypatch, method: str) -> list[int]:
+    """[calls]: ``_FaceSampler.<method>`` counted on the faces that are not planes."""
+    from freecad_cone.motion import _occ_contacts as O
+
+    calls, original = [0], getattr(O._FaceSampler, method)
+
+    def counted(self, *args):
+        calls[0] += self._plane is None
+        return original(self, *args)
+
+    monkeypatch.setattr(O._FaceSampler, method, counted)
+    return calls
+
+
 def test_points_far_from_a_curved_faces_box_skip_its_projection_and_change_nothing(monkeypatch):
     """The curved-contact sampling skips projecting a point onto a B-spline face when the point is
     farther than the tolerance from that face's bounding box (a projection there could only say
     "no contact"): the same report to the bit as with every point projected, with fewer
     projections (a box split by a B-spline joint beside a third box, and the cone joint)."""
-    from freecad_cone.design import solids as DS
-    from freecad_cone.design.profiles import PlanarProfile
     from freecad_cone.motion import _occ_contacts as O
 
-    x, y, z = np.eye(3)
-    a, b = DS.box((0, 0, -4), (10, 3, 4)), DS.box((0, 0, 0), (10, 3, 5))
-    res = DS.split_prism_union(a, b, PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], z, y, "n", (2.0, 1.5, 2.0),
-                                                                ends="clamped"))
+    res, _, third = _box_split_by_a_joint()
     base, top = sm.cone_joint(slope_deg=50.0, radius=15.0, height=10.0, nurbs=True)
-    cases = [[("a", res.part_a), ("b", res.part_b), ("c", DS.box((10, 0, -4), (4, 3, 9)))],
-             [("base", base.wrapped), ("top", top.wrapped)]]
-    calls = [0]
-    project = O._FaceSampler.project
-
-    def counted(self, p, tol):
-        calls[0] += self._plane is None
-        return project(self, p, tol)
-
-    monkeypatch.setattr(O._FaceSampler, "project", counted)
+    cases = [[("a", res.part_a), ("b", res.part_b), ("c", third)], [("base", base.wrapped), ("top", top.wrapped)]]
+    calls = _counted_on_curved_faces(monkeypatch, "project")
     projections = []
     for shapes in cases:
         calls[0] = 0
@@ -306,26 +319,13 @@ def test_a_prism_assemblys_swept_joint_face_is_sampled_along_its_profile(monkeyp
     worker returns them) and shared: with ``prism_axis`` the joint's contact has the same area
     (to the square grid's quadrature error) and holds ≥ 50 distinct profile points for the planar
     analysis instead of 29, from fewer surface evaluations; the third box's contacts are the same."""
-    from freecad_cone.design import solids as DS
-    from freecad_cone.design.profiles import PlanarProfile
-    from freecad_cone.motion import _occ_contacts as O
     from freecad_cone.motion.cones import planar_generalized_normals
     from freecad_cone.occ import dump_shapes, load_shapes
 
     x, y, z = np.eye(3)
-    a, b = DS.box((0, 0, -4), (10, 3, 4)), DS.box((0, 0, 0), (10, 3, 5))
-    prof = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], z, y, "n", (2.0, 1.5, 2.0), ends="clamped")
-    res = DS.split_prism_union(a, b, prof)
+    res, prof, third = _box_split_by_a_joint()
     (pa,), (pb,) = load_shapes(dump_shapes([res.part_a])), load_shapes(dump_shapes([res.part_b]))
-    third = DS.box((10, 0, -4), (4, 3, 9))
-    calls = [0]
-    evaluate = O._FaceSampler.point_normal_jacobian
-
-    def counted(self, u, v):
-        calls[0] += self._plane is None
-        return evaluate(self, u, v)
-
-    monkeypatch.setattr(O._FaceSampler, "point_normal_jacobian", counted)
+    calls = _counted_on_curved_faces(monkeypatch, "point_normal_jacobian")
     basis = (x, z, y)
     for pieces in ((res.part_a, res.part_b), (pa, pb)):
         shapes = [("a", pieces[0]), ("b", pieces[1]), ("c", third)]
