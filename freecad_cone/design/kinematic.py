@@ -562,7 +562,7 @@ class KinematicDesign:
             opts["ipopt.hessian_approximation"] = hessian or self.hessian
         beat = None
         done = None
-        if phase == 1 and max_iter == PHASE1_MAX_ITER and aperture_weight > 0 and PHASE1_STOP is not None:
+        if phase == 1 and self.hessian == "exact" and aperture_weight > 0 and PHASE1_STOP is not None:
             done = self._settled(ca.Function("energy", [X], [energy]), len(cases), lbx, ubx, lbg, ubg)
         if self._heartbeat is not None or done is not None:
             beat = _IterationCallback(X.shape[0], G.shape[0], self._heartbeat, done)
@@ -693,7 +693,7 @@ class _IterationCallback(ca.Callback):
     def __init__(self, nx: int, ng: int, heartbeat, done=None):
         ca.Callback.__init__(self)
         self.nx, self.ng, self.heartbeat, self.done = nx, ng, heartbeat, done
-        self.error, self.last, self.iterations, self.stopped = None, -math.inf, 0, False
+        self.error, self.last = None, -math.inf
         self.construct("heartbeat", {})
 
     def get_n_in(self):
@@ -719,10 +719,8 @@ class _IterationCallback(ca.Callback):
         return ca.Sparsity(0, 0)
 
     def eval(self, arg):
-        self.iterations += 1
-        if self.done is not None and not self.stopped and \
-                self.done(np.array(arg[0]).ravel(), np.array(arg[2]).ravel() if self.ng else np.zeros(0)):
-            self.stopped = True
+        if self.done is not None and self.done(np.array(arg[0]).ravel(),
+                                               np.array(arg[2]).ravel() if self.ng else np.zeros(0)):
             return [1]
         now = time.monotonic()
         if self.heartbeat is not None and self.error is None and now - self.last >= HEARTBEAT_S:

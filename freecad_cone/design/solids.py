@@ -634,8 +634,8 @@ def fuse(a, b, merge: bool = True) -> TopoDS_Shape:
     First with OCC's gluing option (the parts touch), else plainly. OCC's fuse sometimes returns
     an empty shape for solids that share sub-shapes with other solids split before (a sphere's
     pieces share its edges; seen on the 6-part sphere): then the union is built again from
-    copies, and a union whose volume is not the sum is an error. Faces
-    are merged only when that keeps the volume."""
+    copies, and a union whose volume is not the sum is an error. Faces are merged only when
+    that keeps the volume."""
     from OCP.BOPAlgo import BOPAlgo_GlueShift
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 

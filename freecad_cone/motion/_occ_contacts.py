@@ -186,8 +186,8 @@ def _prism_grid(sampler: _FaceSampler, bounds, axis, samples: int):
     at five points), or None. A planar analysis sees every depth of such a face as the same
     profile point, so the square grid's m × m samples (29 × 29 for 200) gave it 29 profile points;
     this gives it ``samples`` / 2 profile points at :data:`PRISM_DEPTH_SAMPLES` depths, with
-    fewer evaluations (300 against 841). The coarse pass runs along the profile at mid-depth: every contact between
-    prisms of one thickness spans the whole thickness."""
+    fewer evaluations (300 against 841). The coarse pass runs along the profile at mid-depth:
+    every contact between prisms of one thickness spans the whole thickness."""
     umin, umax, vmin, vmax = bounds
     ax = np.asarray(axis, float) / np.linalg.norm(axis)
     along = None
