@@ -170,24 +170,23 @@ def same_face(fa, fb, tol: float, n: int = 3) -> bool:
     return seen > 0
 
 
-def normal_samples(face, n: int = NORMAL_GRID) -> np.ndarray:
+def normal_samples(face, n: int = NORMAL_GRID, axis=None) -> np.ndarray:
     """Outward unit normals on an n × n grid over the face's whole (u, v) rectangle: a superset of
-    the face's own normals up to the sampling, for the opposite-normals prefilter."""
+    the face's own normals up to the sampling, for the opposite-normals prefilter. A face swept
+    along ``axis`` (:func:`_swept_along`) has the same normals at every depth: n along its profile
+    at mid-depth, the same normals as the grid's."""
     fs = _FaceSampler(face)
     umin, umax, vmin, vmax = BRepTools.UVBounds_s(face)
-    out = [q[1] for u in np.linspace(umin, umax, n) for v in np.linspace(vmin, vmax, n)
-           if (q := fs.point_normal_jacobian(u, v)) is not None]
+    along = _swept_along(fs, (umin, umax, vmin, vmax), axis) if axis is not None else None
+    us = np.linspace(umin, umax, n) if along != 0 else [0.5 * (umin + umax)]
+    vs = np.linspace(vmin, vmax, n) if along != 1 else [0.5 * (vmin + vmax)]
+    out = [q[1] for u in us for v in vs if (q := fs.point_normal_jacobian(u, v)) is not None]
     return np.array(out).reshape(-1, 3)
 
 
-def _prism_grid(sampler: _FaceSampler, bounds, axis, samples: int):
-    """(coarse u, coarse v, u, v) sample values for a face swept along ``axis``: one of its
-    parameters runs along the axis (its derivative parallel to it, the normal across it, checked
-    at five points), or None. A planar analysis sees every depth of such a face as the same
-    profile point, so the square grid's m × m samples (29 × 29 for 200) gave it 29 profile points;
-    this gives it ``samples`` / 2 profile points at :data:`PRISM_DEPTH_SAMPLES` depths, with
-    fewer evaluations (300 against 841). The coarse pass runs along the profile at mid-depth:
-    every contact between prisms of one thickness spans the whole thickness."""
+def _swept_along(sampler: _FaceSampler, bounds, axis) -> int | None:
+    """Which of the face's parameters runs along ``axis`` (0: u, 1: v) — its derivative parallel
+    to the axis and the normal across it, checked at five points — or None."""
     umin, umax, vmin, vmax = bounds
     ax = np.asarray(axis, float) / np.linalg.norm(axis)
     along = None
@@ -206,6 +205,20 @@ def _prism_grid(sampler: _FaceSampler, bounds, axis, samples: int):
         if which is None or (along is not None and which != along):
             return None
         along = which
+    return along
+
+
+def _prism_grid(sampler: _FaceSampler, bounds, axis, samples: int):
+    """(coarse u, coarse v, u, v) sample values for a face swept along ``axis``
+    (:func:`_swept_along`), or None. A planar analysis sees every depth of such a face as the same
+    profile point, so the square grid's m × m samples (29 × 29 for 200) gave it 29 profile points;
+    this gives it ``samples`` / 2 profile points at :data:`PRISM_DEPTH_SAMPLES` depths, with
+    fewer evaluations (300 against 841). The coarse pass runs along the profile at mid-depth:
+    every contact between prisms of one thickness spans the whole thickness."""
+    along = _swept_along(sampler, bounds, axis)
+    if along is None:
+        return None
+    umin, umax, vmin, vmax = bounds
     m = max(12, samples // 2)
     profile = (umin, umax) if along == 1 else (vmin, vmax)
     depth = (vmin, vmax) if along == 1 else (umin, umax)

@@ -189,13 +189,14 @@ class _FaceInfo:
             self._area = S.area_centroid(self.face)[0]
         return self._area
 
-    def normals(self) -> np.ndarray:
-        """Outward normals sampled over the face (its plane's one normal for a planar face)."""
+    def normals(self, prism_axis=None) -> np.ndarray:
+        """Outward normals sampled over the face (its plane's one normal for a planar face);
+        ``prism_axis``: as :func:`find_contacts` (one call per face, its first, decides)."""
         if self._normals is None:
             from . import _occ_contacts as occ
 
             self._normals = (self.plane[1][None, :] if self.plane is not None
-                             else occ.normal_samples(self.face))
+                             else occ.normal_samples(self.face, axis=prism_axis))
         return self._normals
 
 
@@ -324,7 +325,8 @@ class _PairContacts:
                         continue
                     if not _overlap(fa.box, fb.box, tol):
                         continue
-                    if not shared and -np.min(fa.normals() @ fb.normals().T) < OPPOSITE_PREFILTER:
+                    if not shared and -np.min(fa.normals(self.prism_axis) @ fb.normals(self.prism_axis).T) \
+                            < OPPOSITE_PREFILTER:
                         continue
                     res = occ.curved_contact(fa, fb, tol, self.cos_tol, self.samples, self.min_area, self.diag,
                                              shared, self.prism_axis)

@@ -318,7 +318,8 @@ def test_a_prism_assemblys_swept_joint_face_is_sampled_along_its_profile(monkeyp
     """A box split by a B-spline joint swept along y, beside a third box, the pieces apart (as a
     worker returns them) and shared: with ``prism_axis`` the joint's contact has the same area
     (to the square grid's quadrature error) and holds ≥ 50 distinct profile points for the planar
-    analysis instead of 29, from fewer surface evaluations; the third box's contacts are the same."""
+    analysis instead of 29, from a quarter of the surface evaluations (the opposite-normals
+    prefilter's samples along the profile too); the third box's contacts are the same."""
     from freecad_cone.motion.cones import planar_generalized_normals
     from freecad_cone.occ import dump_shapes, load_shapes
 
@@ -334,7 +335,7 @@ def test_a_prism_assemblys_swept_joint_face_is_sampled_along_its_profile(monkeyp
             calls[0] = 0
             found[axis is None] = (find_contacts(shapes, prism_axis=axis), calls[0])
         (square, n_square), (prism, n_prism) = found[True], found[False]
-        assert n_prism < 0.7 * n_square
+        assert n_prism < 0.3 * n_square
         assert [(c.part_a, c.part_b, c.kind) for c in square.contacts] == [(c.part_a, c.part_b, c.kind)
                                                                            for c in prism.contacts]
         for s, p in zip(square.contacts, prism.contacts):
