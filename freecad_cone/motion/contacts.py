@@ -178,6 +178,7 @@ class _FaceInfo:
     name: str
     box: tuple
     plane: tuple | None
+    prism_axis: np.ndarray | None = None  # as find_contacts': how a swept face's normals are sampled
     _normals: np.ndarray | None = None
     _area: float | None = None
 
@@ -189,14 +190,13 @@ class _FaceInfo:
             self._area = S.area_centroid(self.face)[0]
         return self._area
 
-    def normals(self, prism_axis=None) -> np.ndarray:
-        """Outward normals sampled over the face (its plane's one normal for a planar face);
-        ``prism_axis``: as :func:`find_contacts` (one call per face, its first, decides)."""
+    def normals(self) -> np.ndarray:
+        """Outward normals sampled over the face (its plane's one normal for a planar face)."""
         if self._normals is None:
             from . import _occ_contacts as occ
 
             self._normals = (self.plane[1][None, :] if self.plane is not None
-                             else occ.normal_samples(self.face, axis=prism_axis))
+                             else occ.normal_samples(self.face, axis=self.prism_axis))
         return self._normals
 
 
@@ -218,10 +218,10 @@ def _identical(fa: _FaceInfo, fb: _FaceInfo, tol: float) -> bool:
 OPPOSITE_PREFILTER = 0.5
 
 
-def _face_infos(shape) -> list[_FaceInfo]:
+def _face_infos(shape, prism_axis=None) -> list[_FaceInfo]:
     out = []
     for k, f in enumerate(S.faces(shape)):
-        out.append(_FaceInfo(f, f"Face{k + 1}", S.bounding_box(f), S.face_plane(f)))
+        out.append(_FaceInfo(f, f"Face{k + 1}", S.bounding_box(f), S.face_plane(f), prism_axis))
     return out
 
 
@@ -296,7 +296,7 @@ class _PairContacts:
 
     def faces(self, k: int) -> list[_FaceInfo]:
         if k not in self.infos:
-            self.infos[k] = _face_infos(self.shapes[k][1])
+            self.infos[k] = _face_infos(self.shapes[k][1], self.prism_axis)
         return self.infos[k]
 
     def __call__(self, i: int, j: int):
@@ -325,8 +325,7 @@ class _PairContacts:
                         continue
                     if not _overlap(fa.box, fb.box, tol):
                         continue
-                    if not shared and -np.min(fa.normals(self.prism_axis) @ fb.normals(self.prism_axis).T) \
-                            < OPPOSITE_PREFILTER:
+                    if not shared and -np.min(fa.normals() @ fb.normals().T) < OPPOSITE_PREFILTER:
                         continue
                     res = occ.curved_contact(fa, fb, tol, self.cos_tol, self.samples, self.min_area, self.diag,
                                              shared, self.prism_axis)
