@@ -1,8 +1,9 @@
 """Cone-joint design (MOCCA §6) on 2D samples: verdicts, realised cones and times against MOCCA Table 1.
 
-    python bench/bench_design.py [--quick] [--sphere] [--paper-size]   (engine venv; ~60 s,
-        --quick ~5 s; --sphere adds Fig. 16c, ~50 s; --paper-size the 14-brick towers, the
-        Tree-like puzzle and a Horse-sized 3D assembly, ~2 min)
+    python bench/bench_design.py [--quick] [--sphere] [--paper-size] [--tree-family]   (engine venv;
+        ~60 s, --quick ~5 s; --sphere adds Fig. 16c, ~50 s; --paper-size the 14-brick towers, the
+        Tree-like puzzle and a Horse-sized 3D assembly, ~2 min; --tree-family only the Tree-like
+        puzzle at 20 other sizes, how often it is designed and in how many iterations, ~6 min)
 
 MOCCA's times are on a 64-core workstation with Knitro; the issue's target is a fifth of them
 on these 2-core machines. Our Leaning Tower is one block per course (6 blocks + base, 6 joints),
@@ -54,6 +55,32 @@ def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
     yield "3D diagonal overhang", "diagonal", "g", 5.0
 
 
+#: the Tree-like puzzle's other sizes (``samples.tree``'s parameters, mm; the sample: 30 / 12 / 20 / 24)
+TREE_FAMILY = [{"arm": a} for a in (28.0, 29.0, 31.0, 32.0, 33.0)] + \
+    [{"arm_height": h} for h in (10.0, 11.0, 12.5, 13.0, 14.0)] + \
+    [{"branch": b} for b in (18.0, 19.0, 21.0, 22.0, 23.0)] + \
+    [{"arm_y": y} for y in (22.0, 23.0, 25.0, 26.0, 27.0)]
+
+
+def tree_family() -> int:
+    """Each size of :data:`TREE_FAMILY` designed as the bench's Tree-like puzzle (α 10°): a test of
+    how much the design hangs on the dimensions (each arm hangs on one joint alone)."""
+    print(f"{'tree-like, size':28s} {'eq after':>8s} {'assembl.':>8s} {'iter.':>5s} {'energy':>8s} "
+          f"{'candidates':>10s} {'total s':>7s}")
+    designed = first = 0
+    for size in TREE_FAMILY:
+        r = design_assembly(shapes=prisms_from_polygons(DS.tree(**size), 10.0), grounded=["base"], alpha_deg=10.0)
+        ok = r.equilibrium_after and r.assemblable_after
+        designed += ok
+        first += ok and r.iterations == 1
+        label = ", ".join(f"{k} {v:g}" for k, v in size.items())
+        print(f"{label:28s} {str(r.equilibrium_after):>8s} {str(r.assemblable_after):>8s} {r.iterations:5d} "
+              f"{r.energy_after:8.2g} {sum(j.realisation.evaluations for j in r.joints):10d} {r.time_s['total']:7.2f}",
+              flush=True)
+    print(f"designed {designed} of {len(TREE_FAMILY)} ({first} in one iteration)")
+    return 0
+
+
 def shapes_of(polys):
     from freecad_cone.motion.samples import box, rotated
 
@@ -75,7 +102,10 @@ def main() -> int:
     ap.add_argument("--sphere", action="store_true", help="also the 6-part sphere, single-key interlocking")
     ap.add_argument("--paper-size", action="store_true",
                     help="also the 14-brick running-bond towers (MOCCA's size) and the Tree-like puzzle")
+    ap.add_argument("--tree-family", action="store_true", help="only the Tree-like puzzle at 20 other sizes")
     args = ap.parse_args()
+    if args.tree_family:
+        return tree_family()
     print(f"{'case':24s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
           f"{'mean cone':>9s} {'kin s':>6s} {'real s':>6s} {'solid s':>7s} {'verif s':>7s} {'total s':>7s} "
           f"{'paper s':>7s} {'target s':>8s}")

@@ -472,6 +472,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             # a part held by this joint alone may come out along the joint's own u, whatever
             # the kinematic design's direction (its box model cannot tell which way a hook opens)
             direction = None if b in lone else kin.directions.get(b)
+            if planar and b in lone:
+                opts["lone"] = True
             if not planar and direction is None and key is None and abs(site.normal @ g) < SIDE_CONTACT_COS:
                 # a part hung on a wall by this joint alone: a hook sheared further, searched finer
                 opts["max_tilt_deg"], opts["tilt_grid"] = LONE_PATCH_TILT_DEG, LONE_TILT_GRID

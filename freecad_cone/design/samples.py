@@ -45,11 +45,15 @@ def bonded_tower(courses: int = 7, tilt_deg: float = 10.0, width: float = 20.0,
     return polys
 
 
-def tree() -> dict[str, list]:
+def tree(arm: float = 30.0, arm_height: float = 12.0, branch: float = 20.0, arm_y: float = 24.0) -> dict[str, list]:
+    """A trunk of two blocks (t1, t2) on a base; an arm (la, ra) hung on each side of t1 by a
+    vertical contact ``arm_height`` long at height ``arm_y``, ``arm`` long; a branch (lb, rb)
+    ``branch`` long on each arm, against t1 and t2."""
+    top = arm_y + arm_height
     return {"base": rectangle(-40.0, -10.0, 110.0, 10.0), "t1": rectangle(10.0, 0.0, 20.0, 40.0),
-            "t2": rectangle(10.0, 40.0, 20.0, 40.0), "la": rectangle(-20.0, 24.0, 30.0, 12.0),
-            "ra": rectangle(30.0, 24.0, 30.0, 12.0), "lb": rectangle(-10.0, 36.0, 20.0, 12.0),
-            "rb": rectangle(30.0, 36.0, 20.0, 12.0)}
+            "t2": rectangle(10.0, 40.0, 20.0, 40.0), "la": rectangle(10.0 - arm, arm_y, arm, arm_height),
+            "ra": rectangle(30.0, arm_y, arm, arm_height), "lb": rectangle(10.0 - branch, top, branch, 12.0),
+            "rb": rectangle(30.0, top, branch, 12.0)}
 
 
 def stack(n: int = 9, overhang: float = 0.125, width: float = 30.0, height: float = 15.0) -> dict[str, list]:

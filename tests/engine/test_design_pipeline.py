@@ -419,12 +419,39 @@ def test_tree_like_puzzle_is_designed_into_equilibrium():
     assert len(r.joints) == 10
     assert all(d["half_angle_deg"] >= 10.0 for d in r.disassembly_after.values())
     arms = [j for j in r.joints if {j.site.part_a, j.site.part_b} in ({"t1", "la"}, {"t1", "ra"})]
-    assert len(arms) == 2
-    for j in arms:  # each arm hangs on its joint alone: the joint carries the arm's whole wrench
-        for w in r.kinematic.wrenches[j.site.index]:
-            assert np.linalg.norm(w) > 0.1
-            assert nnls(j.realisation.rows.T, w / np.linalg.norm(w))[1] < 1e-6
+    assert all(np.linalg.norm(w) > 0.1 for j in arms for w in r.kinematic.wrenches[j.site.index])
+    # each arm hangs on its joint alone: the joint carries the arm's whole wrench
+    assert max(_arm_wrench_misses(r)) < 1e-6
     _assert_solids_sound(r, shapes)
+
+
+def _arm_wrench_misses(r) -> list[float]:
+    """Each arm joint's distance (NNLS residual) of its unit wrenches from its realised cone."""
+    arms = [j for j in r.joints if {j.site.part_a, j.site.part_b} in ({"t1", "la"}, {"t1", "ra"})]
+    assert len(arms) == 2
+    return [max(nnls(j.realisation.rows.T, w / np.linalg.norm(w))[1] for w in r.kinematic.wrenches[j.site.index])
+            for j in arms]
+
+
+def test_a_lone_arm_joint_that_nearly_carries_its_load_is_searched_finer(monkeypatch):
+    """The Tree-like puzzle with arms 13 mm high instead of 12: each arm hangs on its joint alone,
+    so what that joint misses of the arm's wrench nothing else carries. Searched as any joint, the
+    arm joints miss their wrenches by ~0.01–0.04 (under ``ESCALATE_DISTANCE``, so not searched
+    finer) and the solids are not in equilibrium (the design then took 4 iterations and failed);
+    with the finer search of a lone joint's near miss (``realize.LONE_MISS_DISTANCE``) both carry
+    them and the first iteration's solids stand."""
+    import freecad_cone.design.realize as R
+
+    shapes = prisms_from_polygons(DS.tree(arm_height=13.0), 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=1, workers=2)
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert max(_arm_wrench_misses(r)) < 1e-6
+    _assert_solids_sound(r, shapes)
+
+    monkeypatch.setattr(R, "LONE_MISS_DISTANCE", math.inf)
+    plain = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=1, workers=2)
+    assert not plain.equilibrium_after and plain.energy_after > 1e-6
+    assert 1e-3 < max(_arm_wrench_misses(plain)) <= R.ESCALATE_DISTANCE
 
 
 def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
