@@ -90,12 +90,12 @@ FEASIBLE_VIOLATION = 1e-10  # scaled squared constraint violation counted as met
 #: arm joints found its hook (wrench distance 0) and the other did not (0.19; 0 on the finer grid),
 #: and the design took 4 iterations instead of 1
 ESCALATE_DISTANCE = 0.05
-#: 2D, a joint that alone holds its part (``realise_planar(lone=True)``): a wrench it misses by more
-#: than this, and at most ESCALATE_DISTANCE (a near miss; a larger one is the family's limit, as
-#: at the scarecrow's α 25°), it is searched for on a grid two steps finer. Nothing else carries
-#: what such a joint misses: of the Tree-like puzzle at 20 other sizes (bench ``--tree-family``),
-#: whose arm joints missed by 0.002–0.04, 10 were designed (8 in one iteration) and 13 are with
-#: this (all in one iteration); every other bench design is the same
+#: 2D: a joint that alone holds its part (``realise_planar(lone=True)``) and still misses a wrench
+#: by more than this, and by at most ESCALATE_DISTANCE (a near miss; a larger one is the family's
+#: limit, as at the scarecrow's α 25°), is searched once more on a grid two steps finer. Nothing
+#: else carries what such a joint misses: of the Tree-like puzzle at 20 other sizes (bench
+#: ``--tree-family``), whose arm joints missed by 0.002–0.04, 10 were designed (8 in one
+#: iteration) and 13 are with this (all in one iteration); every other bench design is the same
 LONE_MISS_DISTANCE = GOOD_DISTANCE
 FACE_WEIGHT = 1e-2
 #: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
@@ -545,8 +545,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
     :data:`ESCALATE_DISTANCE`). ``lone``: the joint alone holds its part (towards the parts
-    before it), so nothing else can carry what it misses: with ``escalate_from``, a grid finer
-    still while it misses a wrench at all (:data:`LONE_MISS_DISTANCE`)."""
+    before it), so nothing else carries what it misses: with ``escalate_from``, a near miss of a
+    wrench is searched once more on a grid two steps finer (:data:`LONE_MISS_DISTANCE`)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     span = float(np.linalg.norm(ps.p2 - ps.p1))

@@ -418,19 +418,22 @@ def test_tree_like_puzzle_is_designed_into_equilibrium():
     assert r.iterations == 1 and len(r.energy_history) == 1
     assert len(r.joints) == 10
     assert all(d["half_angle_deg"] >= 10.0 for d in r.disassembly_after.values())
-    arms = [j for j in r.joints if {j.site.part_a, j.site.part_b} in ({"t1", "la"}, {"t1", "ra"})]
-    assert all(np.linalg.norm(w) > 0.1 for j in arms for w in r.kinematic.wrenches[j.site.index])
+    assert all(np.linalg.norm(w) > 0.1 for j in _arm_joints(r) for w in r.kinematic.wrenches[j.site.index])
     # each arm hangs on its joint alone: the joint carries the arm's whole wrench
     assert max(_arm_wrench_misses(r)) < 1e-6
     _assert_solids_sound(r, shapes)
 
 
-def _arm_wrench_misses(r) -> list[float]:
-    """Each arm joint's distance (NNLS residual) of its unit wrenches from its realised cone."""
+def _arm_joints(r) -> list:
     arms = [j for j in r.joints if {j.site.part_a, j.site.part_b} in ({"t1", "la"}, {"t1", "ra"})]
     assert len(arms) == 2
+    return arms
+
+
+def _arm_wrench_misses(r) -> list[float]:
+    """Each arm joint's distance (NNLS residual) of its unit wrenches from its realised cone."""
     return [max(nnls(j.realisation.rows.T, w / np.linalg.norm(w))[1] for w in r.kinematic.wrenches[j.site.index])
-            for j in arms]
+            for j in _arm_joints(r)]
 
 
 def test_a_lone_arm_joint_that_nearly_carries_its_load_is_searched_finer(monkeypatch):
