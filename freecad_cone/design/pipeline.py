@@ -48,7 +48,7 @@ from .kinematic import (
     push_apart_case,
     tilted_gravities,
 )
-from .profiles import N_TYPE, Z_TYPE
+from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE
 from .realize import (
     MARGIN_FRACTION,
     MAX_TILT_DEG,
@@ -91,6 +91,12 @@ MESH_DEFLECTION = 0.05  # of the 3D boundary's step: the triangles' chord error
 #: 1.5e-6 of the largest), which no joint need carry and none of these can. A joint whose every
 #: wrench is below it carries no load and is searched as an n-type only
 ESCALATE_WRENCH_FRACTION = 1e-3
+#: 2D: in iterations 2+ a site's joint is kept as it was (one candidate, no search) when, on the new
+#: shapes, cones and wrenches, it is still feasible and good enough; before, every joint was searched
+#: afresh, and each new joint moves the parts' masses and every later joint's boundary. On the
+#: Tree-like family (bench ``--tree-family``) 2 more sizes of the 7 that failed after 4 iterations
+#: are designed, in 2 (the paper, too, avoids "dramatic changes on the joint geometry")
+KEEP_JOINTS = True
 
 
 @dataclass
@@ -458,7 +464,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         least = ESCALATE_WRENCH_FRACTION * max((float(np.linalg.norm(w)) for ws in kin.wrenches.values() for w in ws),
                                                default=0.0)
 
-        def make_job(cone, system=system, kin=kin, current=current, shared_u=shared_u, least=least):
+        def make_job(cone, system=system, kin=kin, current=current, shared_u=shared_u, least=least, previous=last):
             """The site's job without its OCC part (the union and its boundary samples: the worker's)."""
             site = cone.site
             a, b = site.part_a, site.part_b
@@ -481,6 +487,12 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 # a removal direction far from the normal needs a hook sheared at least that far
                 oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
                 opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
+            if planar and previous is not None and KEEP_JOINTS:
+                prev = next((j for j in previous.joints if j.site.index == site.index and not j.split_problems), None)
+                if prev is not None:
+                    rz0 = prev.realisation
+                    opts["keep"] = (rz0.kind, [math.radians(rz0.params["tilt_deg"])]
+                                    + [rz0.params[k] for k in PARAM_NAMES[rz0.kind]])
             if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
                 opts["fixed_u"] = shared_u[(a, b)]
             if site.index in rectangles:

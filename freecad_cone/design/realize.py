@@ -540,13 +540,16 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
-                   escalate_from: float | None = None, lone: bool = False) -> Realisation:
+                   escalate_from: float | None = None, lone: bool = False, keep=None) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
     :data:`ESCALATE_DISTANCE`). ``lone``: the joint alone holds its part (towards the parts
     before it), so nothing else carries what it misses: with ``escalate_from``, a near miss of a
-    wrench is searched once more on a grid two steps finer (:data:`LONE_MISS_DISTANCE`)."""
+    wrench is searched once more on a grid two steps finer (:data:`LONE_MISS_DISTANCE`).
+    ``keep`` = (kind, z): the site's joint of the previous iteration, kept without a search when,
+    on this iteration's shapes, cones and wrenches, it is feasible and good enough (meets V̄, or
+    carries every wrench), else a candidate the search must beat."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
@@ -650,7 +653,12 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                 break
         return found
 
-    found = best_of_kinds(grid)
+    found = None
+    if keep is not None:
+        v, info = evaluate_many(keep[0], [np.asarray(keep[1], float)])[0]
+        found = None if info is None else (v, keep[0], np.asarray(keep[1], float), info)
+    if not good_enough(found):
+        found = best_of_kinds(grid, found)
     if (escalate_from is not None and found is not None
             and _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from) > ESCALATE_DISTANCE):
         found = best_of_kinds(grid + 1, found)

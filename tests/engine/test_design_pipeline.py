@@ -457,6 +457,27 @@ def test_a_lone_arm_joint_that_nearly_carries_its_load_is_searched_finer(monkeyp
     assert 1e-3 < max(_arm_wrench_misses(plain)) <= R.ESCALATE_DISTANCE
 
 
+def test_a_joint_still_good_in_the_next_iteration_is_kept(monkeypatch):
+    """The Tree-like puzzle with arms 32 mm long: the first iteration's solids are not in
+    equilibrium (the realised parts' masses move the loads). In the second, the joints that are
+    still feasible and good enough on the new shapes, cones and wrenches are kept (one candidate
+    each) and only the others are searched again; it is then in equilibrium. Searched afresh,
+    every joint changes, and after two iterations it is not (nor after four)."""
+    import freecad_cone.design.pipeline as P
+
+    shapes = prisms_from_polygons(DS.tree(arm=32.0), 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
+    assert r.equilibrium_after and r.assemblable_after and r.iterations == 2, r.summary()
+    kept = [j for j in r.joints if j.realisation.evaluations == 1]
+    assert 0 < len(kept) < len(r.joints)
+    _assert_solids_sound(r, shapes)
+
+    monkeypatch.setattr(P, "KEEP_JOINTS", False)
+    afresh = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
+    assert not afresh.equilibrium_after and afresh.energy_after > 1e-9
+    assert all(j.realisation.evaluations > 1 for j in afresh.joints)
+
+
 def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
     """3D: a box overhanging its support diagonally (centroid outside the support) topples; a deep
     patch joint (a peg whose walls resist the toppling) holds it and it still comes out upwards."""
