@@ -689,7 +689,8 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
         new_a, new_b, problems = _split_unmerged(rz, shape_a, shape_b, union, planar, site, problems)
     solids_s = time.perf_counter() - t0
     if problems:
-        again = {**job[7], "margin": RETRY_MARGIN * site.span}
+        # a fresh search: the previous iteration's joint may be what did not split
+        again = {k: v for k, v in job[7].items() if k != "keep"} | {"margin": RETRY_MARGIN * site.span}
         if rz.rectangle is not None:
             again["rectangle"] = rz.rectangle
         retry = _realise_one(job[:7] + (again,) + job[8:])
