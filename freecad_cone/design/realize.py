@@ -655,15 +655,19 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
 
     found = None
     if keep is not None:
-        v, info = evaluate_many(keep[0], [np.asarray(keep[1], float)])[0]
-        found = None if info is None else (v, keep[0], np.asarray(keep[1], float), info)
+        kind, z = keep[0], np.asarray(keep[1], float)
+        v, info = evaluate_many(kind, [z])[0]
+        found = None if info is None else (v, kind, z, info)
     if not good_enough(found):
         found = best_of_kinds(grid, found)
-    if (escalate_from is not None and found is not None
-            and _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from) > ESCALATE_DISTANCE):
+
+    def missed(found) -> float:  # its worst loaded wrench's distance from its cone
+        return _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from)
+
+    if escalate_from is not None and found is not None and missed(found) > ESCALATE_DISTANCE:
         found = best_of_kinds(grid + 1, found)
     if lone and escalate_from is not None and found is not None and \
-            LONE_MISS_DISTANCE < _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from) <= ESCALATE_DISTANCE:
+            LONE_MISS_DISTANCE < missed(found) <= ESCALATE_DISTANCE:
         found = best_of_kinds(grid + 2, found)
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
