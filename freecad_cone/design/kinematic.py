@@ -165,6 +165,17 @@ class SiteCone:
                 "twist": list(self.twist), "aperture_deg": self.aperture_deg()}
 
 
+@dataclass(frozen=True)
+class FixedJoint:
+    """A realised joint the kinematic design takes as it is: its sample points' generalised
+    normals carry the site's wrench, its unit normals bound the removal direction (α), and ``box``
+    (the smallest V̄ containing its cone) stands for it among the result's cones."""
+
+    box: SiteCone
+    rows: np.ndarray
+    normals: np.ndarray
+
+
 @dataclass
 class LoadCase:
     w: np.ndarray  # generalised loads of all free parts (system columns)
@@ -183,6 +194,8 @@ class KinematicResult:
     notes: list[str] = field(default_factory=list)
     #: per site, the wrench each load case needs the joint to carry (Σ_k λ_k f_k, system coordinates)
     wrenches: dict[int, list[np.ndarray]] = field(default_factory=dict)
+    #: the bounds and constraints met (IPOPT converged, or violated by at most 1e-7)
+    feasible: bool = True
 
 
 def _moment_matrix(system: StaticSystem, point) -> np.ndarray:
@@ -259,10 +272,12 @@ class KinematicDesign:
                  sequence: list[str], alpha_deg: float | None, min_aperture_deg: float = MIN_APERTURE_DEG,
                  min_rotation_fraction: float = MIN_ROTATION_FRACTION, lower: dict[int, SiteCone] | None = None,
                  movable: Sequence[str] | None = None, hessian: str = "exact",
-                 reach: dict[int, SiteReach] | None = None, own_u: Sequence[str] = ()):
+                 reach: dict[int, SiteReach] | None = None, own_u: Sequence[str] = (),
+                 fixed: dict[int, FixedJoint] | None = None):
         """``reach``: per site index, what its 2D joint can reach (bounds V̄'s lever arms,
         :func:`rotational_reach`); ``own_u``: parts whose joint the realiser lets come out along
-        its own u rather than the removal direction (there γ = 0, the most the bound allows)."""
+        its own u rather than the removal direction (there γ = 0, the most the bound allows);
+        ``fixed``: per site index, a realised joint taken as it is (no V̄ designed there)."""
         self.system, self.kept, self.report = system, kept_system, report
         self.reach = reach or {}
         self.own_u = set(own_u)
@@ -279,6 +294,7 @@ class KinematicDesign:
         self.min_ap = math.radians(min_aperture_deg)
         self.min_rot = min_rotation_fraction
         self.lower = lower or {}  # site index -> a realised joint's cone, which V̄ must contain
+        self.fixed = fixed or {}  # site index -> a realised joint taken as it is (no V̄ designed)
         self._heartbeat = None  # solve()'s, while it runs in this process (not in forked starts)
         self.nt = 1 if system.planar else 2
 
@@ -324,7 +340,8 @@ class KinematicDesign:
             for k, r in enumerate(results, 1):
                 if progress is not None:
                     progress(k)
-                if p1 is None or r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable):
+                if p1 is None or (r.feasible and not p1.feasible) or r.feasible == p1.feasible and (
+                        r.energy < p1.energy - 1e-12 or (r.assemblable and not p1.assemblable)):
                     p1 = r
                 if p1.equilibrium and p1.assemblable:
                     break
@@ -438,6 +455,8 @@ class KinematicDesign:
         prev = {c.site.index: c for c in initial.cones} if initial else {}
         aperture_sum = 0
         for s in self.sites:
+            if s.index in self.fixed:
+                continue
             b = self.bounds(s)
             pc = prev.get(s.index)
             ps = {}
@@ -472,6 +491,8 @@ class KinematicDesign:
         # face rows f_k(Ψ) as expressions
         site_rows = {}
         for s in self.sites:
+            if s.index in self.fixed:
+                continue
             ps = params[s.index]
             m = ca.DM(_moment_matrix(sysm, s.centre))
             n = ca.DM(s.normal)
@@ -497,6 +518,9 @@ class KinematicDesign:
             for s in self.sites:
                 if s.part_b not in dirs:
                     continue
+                if s.index in self.fixed:
+                    cons(ca.DM(self.fixed[s.index].normals) @ dirs[s.part_b], sa, ca.inf)
+                    continue
                 lo, hi = params[s.index]["beta_lo"], params[s.index]["beta_hi"]
                 e = dirs[s.part_b]
                 for k, t in enumerate(s.tangents):
@@ -509,7 +533,8 @@ class KinematicDesign:
                     cons(ca.dot(ca.DM(c.normal), dirs[c.part_b]), sa, ca.inf)
             if sysm.planar:
                 for s in self.sites:
-                    self._lever_arms(s, params[s.index], dirs.get(s.part_b), cons)
+                    if s.index not in self.fixed:
+                        self._lever_arms(s, params[s.index], dirs.get(s.part_b), cons)
 
         # energies (force form, Eq. 8) per load case
         energy = 0
@@ -525,8 +550,13 @@ class KinematicDesign:
                     continue
                 if s.part_a not in sysm.col and s.part_b not in sysm.col:
                     continue  # between two held parts: carries nothing (and its λ would be free)
-                lam = var(f"l{ci}_{s.index}", len(site_rows[s.index]), 0.0, ca.inf, 0.1)
-                f = sum(lam[k] * r for k, r in enumerate(site_rows[s.index]))
+                fx = self.fixed.get(s.index)
+                if fx is not None:
+                    lam = var(f"l{ci}_{s.index}", len(fx.rows), 0.0, ca.inf, 0.1)
+                    f = ca.DM(fx.rows.T) @ lam
+                else:
+                    lam = var(f"l{ci}_{s.index}", len(site_rows[s.index]), 0.0, ca.inf, 0.1)
+                    f = sum(lam[k] * r for k, r in enumerate(site_rows[s.index]))
                 wrench_expr.setdefault(s.index, []).append(f)
                 res = res + self._place(f, s.part_a, s.part_b)
             if self.kept is not None and self.kept.nrows:
@@ -578,6 +608,9 @@ class KinematicDesign:
 
         cones = []
         for s in self.sites:
+            if s.index in self.fixed:
+                cones.append(self.fixed[s.index].box)
+                continue
             ps = params[s.index]
             fv = {key: np.array(ca.Function("v", [X], [v])(xv)).ravel() for key, v in ps.items()}
             tw = (float(fv["twist"][0]), float(fv["twist"][1])) if "twist" in fv else (0.0, 0.0)
@@ -593,9 +626,10 @@ class KinematicDesign:
         # IPOPT may stop with an error in a step after it has reached a feasible optimum (L-BFGS)
         feasible = status in CONVERGED or violation <= 1e-7
         assemblable = self.alpha is None or (feasible and self._assemblable(cones, directions))
-        eq = (e_val <= ENERGY_TOL * len(cases)) if phase == 1 else feasible
+        eq = feasible and (e_val <= ENERGY_TOL * len(cases) if phase == 1 else True)
         wrenches = {i: [np.array(ca.Function("w", [X], [f])(xv)).ravel() for f in fs] for i, fs in wrench_expr.items()}
-        return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status, wrenches=wrenches)
+        return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status, wrenches=wrenches,
+                               feasible=feasible)
 
     @staticmethod
     def _settled(energy_fn, n_cases: int, lbx, ubx, lbg, ubg):
@@ -668,7 +702,9 @@ class KinematicDesign:
             e = directions.get(c.site.part_b)
             if e is None:
                 continue
-            if any(g @ e < sa - tol for g in c.translational_faces()):
+            fx = self.fixed.get(c.site.index)
+            faces = fx.normals if fx is not None else c.translational_faces()
+            if any(g @ e < sa - tol for g in faces):
                 return False
         return all(c.normal @ directions[c.part_b] >= sa - tol for c, _ in self.report.kept if c.part_b in directions)
 

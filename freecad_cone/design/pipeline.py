@@ -13,8 +13,10 @@ solids for the parts it changed, with one cone joint per designable contact:
    each split checked (valid, closed, volumes conserved, no overlap, faces meet);
 5. verdicts on the realised solids, independent of the kinematic model: contacts detected afresh
    (curved faces densely sampled), the force-based equilibrium test and the disassembly cones;
-6. if they fail: the parts' volumes and centroids are updated from the realised solids, V̄'s
-   bounds are relaxed to the realised cones of the joints that missed them, and 2–5 repeat.
+6. if they fail: the parts' volumes and centroids are updated from the realised solids, the 2D
+   joints that missed their V̄ and a wrench are taken as they are (:data:`FIX_MISSED_JOINTS`; 3D:
+   V̄'s bounds are relaxed to the realised cones of the joints that missed them), and 2–5 repeat;
+   a kinematic design whose constraints cannot be met ends the iterations.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from .joint_cone import planar_exact_cone
 from .kinematic import (
     HEARTBEAT_S,
     ROBUST_TILT_DEG,
+    FixedJoint,
     KinematicDesign,
     KinematicResult,
     SiteCone,
@@ -50,6 +53,7 @@ from .kinematic import (
 )
 from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE
 from .realize import (
+    GOOD_DISTANCE,
     MARGIN_FRACTION,
     MAX_TILT_DEG,
     BoundaryDistance,
@@ -97,6 +101,17 @@ ESCALATE_WRENCH_FRACTION = 1e-3
 #: Tree-like family (bench ``--tree-family``) 2 more sizes of the 7 that failed after 4 iterations
 #: are designed, in 2 (the paper, too, avoids "dramatic changes on the joint geometry")
 KEEP_JOINTS = True
+#: 2D: in iterations 2+ a joint that missed its V̄ and one of its wrenches (or is infeasible) is
+#: taken as it is: the kinematic design gets its realised normals (their generalised normals carry
+#: the site's wrench; their α bounds the part's removal direction) instead of a V̄ to design, and the
+#: realiser keeps it (``realise_planar(keep_only=True)``). A joint that missed V̄ but carries its
+#: wrenches keeps its V̄ free. MOCCA §6.3 instead relaxes V̄ to contain the realised cone V; but V̄'s
+#: box (4 faces) ⊇ V carries less than V's own normals do (its dual cone is smaller), and relaxing
+#: every joint that missed V̄ left the Tree-like family's relaxed kinematic designs with no
+#: equilibrium (relative energy 1.5e-5 to 81, some infeasible): 2 of the 7 sizes that iterate were
+#: designed, 6 with this rule (docs/design.md, "Realised joints taken as they are"). False: the
+#: paper's relaxation (3D always has it: its realiser cannot keep a joint)
+FIX_MISSED_JOINTS = True
 
 
 @dataclass
@@ -423,12 +438,16 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     reach = ({st.index: _reach(st, original[st.part_a], original[st.part_b]) for st in report.sites}
              if planar else None)
     lower: dict[int, SiteCone] = {}
+    fixed: dict[int, FixedJoint] = {}
     rectangles: dict[int, tuple] = {}  # 3D: each site's inscribed rectangle, from its first realisation
     kin_struct = structure
     history, best, last = [], None, None
     notes: list[str] = []
     spacing = 0.01 * structure.length_scale
     for it in range(1, max_iterations + 1):
+        if report.sites and all(st.index in fixed for st in report.sites):
+            notes.append(f"iteration {it}: every joint is taken as it is, so the design cannot change: stopped")
+            break
         t0 = time.perf_counter()
         statics = kin_struct.with_fixed(held)
         system = StaticSystem(statics, planar=planar)
@@ -436,7 +455,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         movable = [n for n in seq if not kin_struct.body(n).grounded] if key is not None else None
         if movable is not None and not kin_struct.grounded:
             movable = movable[1:]  # the base goes in first, against nothing
-        kd = KinematicDesign(system, kept_sys, report, seq, alpha_deg, lower=lower, movable=movable,
+        kd = KinematicDesign(system, kept_sys, report, seq, alpha_deg, lower=lower, fixed=fixed, movable=movable,
                              hessian="exact" if key is None else "limited-memory", reach=reach, own_u=lone)
         if key is not None:
             cases = robust = [push_apart_case(system)]
@@ -451,11 +470,17 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         kin = kd.solve(cases, robust, initial=last.kinematic if last else None, workers=workers if last else 1,
                        heartbeat=beat,
                        progress=lambda k, it=it: step(f"iteration {it}: kinematic design, start {k} done"))
-        history.append(kin.energy)
         times["kinematic"] += time.perf_counter() - t0
+        if not kin.feasible and last is not None:
+            # its cones would be an infeasible point's, and its energy no equilibrium's measure
+            notes.append(f"iteration {it}: the kinematic design's bounds and constraints cannot all be met "
+                         f"(IPOPT: {kin.status}); stopped at the designs so far")
+            break
+        history.append(kin.energy)
         if not kin.equilibrium:
             notes.append(f"iteration {it}: the kinematic design found no equilibrium (relative energy "
-                         f"{kin.energy:.3g}); realising the best cones found")
+                         f"{kin.energy:.3g}{'' if kin.feasible else ', its constraints not all met'}); "
+                         "realising the best cones found")
 
         current = dict(original)
         joints = []
@@ -487,12 +512,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 # a removal direction far from the normal needs a hook sheared at least that far
                 oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
                 opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
-            if planar and previous is not None and KEEP_JOINTS:
+            if planar and previous is not None and (KEEP_JOINTS or site.index in fixed):
                 prev = next((j for j in previous.joints if j.site.index == site.index and not j.split_problems), None)
                 if prev is not None:
                     rz0 = prev.realisation
                     opts["keep"] = (rz0.kind, [math.radians(rz0.params["tilt_deg"])]
                                     + [rz0.params[k] for k in PARAM_NAMES[rz0.kind]])
+                    opts["keep_only"] = site.index in fixed
             if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
                 opts["fixed_u"] = shared_u[(a, b)]
             if site.index in rectangles:
@@ -524,6 +550,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         times["realization"] += prep + wall * (1 - share)
         times["solids"] += wall * share
         joints.sort(key=lambda j: j.site.index)
+        if last is not None and all(j.realisation.evaluations == 1 and not j.split_problems for j in joints):
+            # each the previous iteration's joint (kept: one candidate), so the solids are its solids
+            notes.append(f"iteration {it}: every joint was kept as it was, so the design cannot change: stopped")
+            history.pop()
+            break
 
         step(f"iteration {it}: checking the new solids")
         t0 = time.perf_counter()
@@ -540,11 +571,19 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         if force1.equilibrium and (alpha_deg is None or assm1) and all(
                 v for k, v in goals1.items() if k != "unsupported_stages"):
             break
-        # iterate: masses from the realised solids; V̄ ⊇ each realised cone that missed its V̄
+        # iterate: masses from the realised solids; the joints that missed their V̄ and a wrench
+        # taken as they are (2D), else V̄ ⊇ each realised cone that missed its V̄ (MOCCA §6.3)
         kin_struct = _with_mass(structure, current)
         for j in joints:
-            if j.realisation.distance > 1e-6 or not j.realisation.feasible:
-                lower[j.site.index] = realised_cone_box(j.realisation.rows, j.realisation.normals, j.required, system)
+            rz, i = j.realisation, j.site.index
+            if planar and FIX_MISSED_JOINTS:
+                if j.split_problems:  # not in the solids: the site is the flat contact again
+                    fixed.pop(i, None)
+                elif i in fixed or not rz.feasible or (rz.distance > 1e-6 and rz.wrench_miss > GOOD_DISTANCE):
+                    fixed[i] = FixedJoint(realised_cone_box(rz.rows, rz.normals, j.required, system), rz.rows,
+                                          rz.normals)
+            elif rz.distance > 1e-6 or not rz.feasible:
+                lower[i] = realised_cone_box(rz.rows, rz.normals, j.required, system)
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")
     if best is not last:  # notes and history are the one list every iteration's result holds
         notes.append(f"kept iteration {best.iterations}'s design, the best of {last.iterations} "
@@ -690,7 +729,8 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
     solids_s = time.perf_counter() - t0
     if problems:
         # a fresh search: the previous iteration's joint may be what did not split
-        again = {k: v for k, v in job[7].items() if k != "keep"} | {"margin": RETRY_MARGIN * site.span}
+        again = ({k: v for k, v in job[7].items() if k not in ("keep", "keep_only")}
+                 | {"margin": RETRY_MARGIN * site.span})
         if rz.rectangle is not None:
             again["rectangle"] = rz.rectangle
         retry = _realise_one(job[:7] + (again,) + job[8:])

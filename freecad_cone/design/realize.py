@@ -128,6 +128,8 @@ class Realisation:
     rows: np.ndarray  # generalised normals of the samples (system coordinates)
     evaluations: int = 0
     notes: list[str] = field(default_factory=list)
+    #: 2D: the worst distance of a loaded unit wrench from the joint's cone (0: carries them all)
+    wrench_miss: float = 0.0
     #: 3D: the rectangle inscribed in the contact (corner, e1, e2, l1, l2), for the site's next
     #: realisations (its LPs took 1.4–3 s on each of the sphere's contacts, half of a joint's time)
     rectangle: tuple | None = None
@@ -135,7 +137,7 @@ class Realisation:
     def to_dict(self) -> dict:
         return {"site": self.site_index, "type": self.kind, "params": self.params,
                 "u": [float(v) for v in self.u], "distance": self.distance, "feasible": self.feasible,
-                "evaluations": self.evaluations, "notes": list(self.notes)}
+                "evaluations": self.evaluations, "wrench_miss": self.wrench_miss, "notes": list(self.notes)}
 
 
 class BoundaryDistance:
@@ -540,7 +542,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    kinds=(N_TYPE, Z_TYPE), n_samples: int = SAMPLES_2D, margin: float | None = None,
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
-                   escalate_from: float | None = None, lone: bool = False, keep=None) -> Realisation:
+                   escalate_from: float | None = None, lone: bool = False, keep=None,
+                   keep_only: bool = False) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
@@ -658,15 +661,16 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         kind, z = keep[0], np.asarray(keep[1], float)
         v, info = evaluate_many(kind, [z])[0]
         found = None if info is None else (v, kind, z, info)
-    if not good_enough(found):
+    settled = keep_only and found is not None and found[3][5] <= FEASIBLE_VIOLATION
+    if not settled and not good_enough(found):
         found = best_of_kinds(grid, found)
 
     def missed(found) -> float:  # its worst loaded wrench's distance from its cone
         return _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from)
 
-    if escalate_from is not None and found is not None and missed(found) > ESCALATE_DISTANCE:
+    if not settled and escalate_from is not None and found is not None and missed(found) > ESCALATE_DISTANCE:
         found = best_of_kinds(grid + 1, found)
-    if lone and escalate_from is not None and found is not None and \
+    if not settled and lone and escalate_from is not None and found is not None and \
             LONE_MISS_DISTANCE < missed(found) <= ESCALATE_DISTANCE:
         found = best_of_kinds(grid + 2, found)
     if found is None:
@@ -681,7 +685,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
     params["tilt_deg"] = math.degrees(float(z[0]))
     rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows,
-                     evals[0])
+                     evals[0], wrench_miss=_worst_wrench_distance(rows, wr, wrenches, escalate_from or 0.0))
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz

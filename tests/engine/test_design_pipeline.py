@@ -458,13 +458,15 @@ def test_a_lone_arm_joint_that_nearly_carries_its_load_is_searched_finer(monkeyp
 
 
 def test_a_joint_still_good_in_the_next_iteration_is_kept(monkeypatch):
-    """The Tree-like puzzle with arms 32 mm long: the first iteration's solids are not in
-    equilibrium (the realised parts' masses move the loads). In the second, the joints that are
+    """The Tree-like puzzle with arms 32 mm long, with the paper's relaxation of V̄ (the rule of
+    the next test off: with it this size takes 3 iterations): the first iteration's solids are not
+    in equilibrium (the realised parts' masses move the loads). In the second, the joints that are
     still feasible and good enough on the new shapes, cones and wrenches are kept (one candidate
     each) and only the others are searched again; it is then in equilibrium. Searched afresh,
     every joint changes, and after two iterations it is not (nor after four)."""
     import freecad_cone.design.pipeline as P
 
+    monkeypatch.setattr(P, "FIX_MISSED_JOINTS", False)
     shapes = prisms_from_polygons(DS.tree(arm=32.0), 10.0)
     r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
     assert r.equilibrium_after and r.assemblable_after and r.iterations == 2, r.summary()
@@ -476,6 +478,29 @@ def test_a_joint_still_good_in_the_next_iteration_is_kept(monkeypatch):
     afresh = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
     assert not afresh.equilibrium_after and afresh.energy_after > 1e-9
     assert all(j.realisation.evaluations > 1 for j in afresh.joints)
+
+
+def test_a_joint_that_missed_its_load_is_taken_as_it_is_in_the_next_kinematic_design(monkeypatch):
+    """The Tree-like puzzle with branches 19 mm long: the first iteration's solids are not in
+    equilibrium. The joints that missed both their V̄ and a wrench are taken as they are in the
+    second iteration (the kinematic design gets their realised normals, the realiser keeps them):
+    its kinematic design balances and the solids are in equilibrium. With the paper's relaxation
+    (V̄ ⊇ each realised cone that missed its V̄) the second kinematic design finds no equilibrium
+    and neither do the solids (nor after four iterations)."""
+    import freecad_cone.design.pipeline as P
+    from freecad_cone.design.kinematic import ENERGY_TOL
+
+    shapes = prisms_from_polygons(DS.tree(branch=19.0), 10.0)
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
+    assert r.equilibrium_after and r.assemblable_after and r.iterations == 2, r.summary()
+    assert len(r.energy_history) == 2 and r.energy_history[1] <= ENERGY_TOL
+    assert any(j.realisation.evaluations == 1 for j in r.joints)
+    _assert_solids_sound(r, shapes)
+
+    monkeypatch.setattr(P, "FIX_MISSED_JOINTS", False)
+    paper = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
+    assert not paper.equilibrium_after and paper.energy_after > 1e-9
+    assert paper.energy_history[1] > 1e-6
 
 
 def test_3d_diagonal_overhang_is_held_by_a_patch_joint():
