@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+from scipy.optimize import nnls
 
 from ..motion.equilibrium import StaticSystem
 from ..motion.tilt import tilted_gravity
@@ -174,6 +175,25 @@ class FixedJoint:
     box: SiteCone
     rows: np.ndarray
     normals: np.ndarray
+
+    @classmethod
+    def of(cls, box: SiteCone, rows: np.ndarray, normals: np.ndarray) -> FixedJoint:
+        """With the rows and the normals reduced to their cones' extreme rays: the same cone of
+        wrenches, and the same α bound (a unit normal in the cone of others has n·e ≥ sin α when
+        they have). A 2D joint's 50 samples come down to a few, and IPOPT's time with them (on
+        the Tree-like family 50 rows per fixed joint took a relaxed kinematic design to 50 s)."""
+        return cls(box, rows[_extreme_rays(rows)], normals[_extreme_rays(normals)])
+
+
+def _extreme_rays(vectors: np.ndarray, tol: float = 1e-9) -> list[int]:
+    """Indices of vectors that generate the cone of all of them: each in turn is dropped when the
+    ones still kept (but itself) generate it (NNLS residual ≤ tol of its norm)."""
+    keep = [i for i in range(len(vectors)) if np.linalg.norm(vectors[i]) > 0.0]
+    for i in list(keep):
+        others = [k for k in keep if k != i]
+        if others and nnls(vectors[others].T, vectors[i])[1] <= tol * np.linalg.norm(vectors[i]):
+            keep = others
+    return keep
 
 
 @dataclass

@@ -108,9 +108,9 @@ KEEP_JOINTS = True
 #: wrenches keeps its V̄ free. MOCCA §6.3 instead relaxes V̄ to contain the realised cone V; but V̄'s
 #: box (4 faces) ⊇ V carries less than V's own normals do (its dual cone is smaller), and relaxing
 #: every joint that missed V̄ left the Tree-like family's relaxed kinematic designs with no
-#: equilibrium (relative energy 1.5e-5 to 81, some infeasible): 2 of the 7 sizes that iterate were
-#: designed, 6 with this rule (docs/design.md, "Realised joints taken as they are"). False: the
-#: paper's relaxation (3D always has it: its realiser cannot keep a joint)
+#: equilibrium (relative energy 1.5e-5 to 81, some infeasible): 15 of its 20 sizes were designed,
+#: 18 with this rule (docs/design.md, "Realised joints taken as they are"). False: the paper's
+#: relaxation (3D always has it: its realiser cannot keep a joint)
 FIX_MISSED_JOINTS = True
 
 
@@ -580,8 +580,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 if j.split_problems:  # not in the solids: the site is the flat contact again
                     fixed.pop(i, None)
                 elif i in fixed or not rz.feasible or (rz.distance > 1e-6 and rz.wrench_miss > GOOD_DISTANCE):
-                    fixed[i] = FixedJoint(realised_cone_box(rz.rows, rz.normals, j.required, system), rz.rows,
-                                          rz.normals)
+                    fixed[i] = FixedJoint.of(realised_cone_box(rz.rows, rz.normals, j.required, system), rz.rows,
+                                             rz.normals)
             elif rz.distance > 1e-6 or not rz.feasible:
                 lower[i] = realised_cone_box(rz.rows, rz.normals, j.required, system)
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")

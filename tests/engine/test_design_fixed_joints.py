@@ -98,3 +98,19 @@ def test_an_infeasible_kinematic_design_ends_the_iterations(scarecrow_25, monkey
     assert len(calls) == 2
     assert r.iterations == 1 and len(r.energy_history) == 1 and not r.equilibrium_after
     assert any("cannot all be met (IPOPT: Infeasible_Problem_Detected)" in n for n in r.notes)
+
+
+def test_the_extreme_rays_generate_the_same_cone_and_no_fewer_do():
+    from freecad_cone.design.kinematic import _extreme_rays
+
+    rng = np.random.default_rng(1)
+    gens = rng.normal(size=(5, 3))
+    gens[:, 2] = np.abs(gens[:, 2]) + 2.0  # a pointed cone about +z
+    vectors = np.vstack([gens, rng.uniform(0.0, 1.0, size=(40, 5)) @ gens, gens[:2]])  # inner rays, twins
+    keep = _extreme_rays(vectors)
+    assert 3 <= len(keep) <= 5
+    for v in vectors:
+        assert nnls(vectors[keep].T, v)[1] <= 1e-9 * np.linalg.norm(v)
+    for i in keep:
+        others = [k for k in keep if k != i]
+        assert nnls(vectors[others].T, vectors[i])[1] > 1e-6 * np.linalg.norm(vectors[i])
