@@ -552,7 +552,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     wrench is searched once more on a grid two steps finer (:data:`LONE_MISS_DISTANCE`).
     ``keep`` = (kind, z): the site's joint of the previous iteration, kept without a search when,
     on this iteration's shapes, cones and wrenches, it is feasible and good enough (meets V̄, or
-    carries every wrench), else a candidate the search must beat."""
+    carries every wrench), else a candidate the search must beat. ``keep_only``: keep it whenever
+    it is feasible (a joint the kinematic design took as it is: ``pipeline.FIX_MISSED_JOINTS``)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     span = float(np.linalg.norm(ps.p2 - ps.p1))
