@@ -62,6 +62,7 @@ from .realize import (
     PatchSite,
     PlanarSite,
     Realisation,
+    extreme_normals,
     realise_patch,
     realise_planar,
     realised_cone_box,
@@ -580,8 +581,10 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 if j.split_problems:  # not in the solids: the site is the flat contact again
                     fixed.pop(i, None)
                 elif i in fixed or not rz.feasible or (rz.distance > 1e-6 and rz.wrench_miss > GOOD_DISTANCE):
+                    # the α bound as the realiser checks it: at the samples and the slope's extremes
+                    normals = np.vstack([rz.normals, extreme_normals(rz.geometry)])
                     fixed[i] = FixedJoint.of(realised_cone_box(rz.rows, rz.normals, j.required, system), rz.rows,
-                                             rz.normals)
+                                             normals)
             elif rz.distance > 1e-6 or not rz.feasible:
                 lower[i] = realised_cone_box(rz.rows, rz.normals, j.required, system)
         notes.append(f"iteration {it}: after realisation equilibrium {force1.equilibrium}, assemblable {assm1}")

@@ -623,9 +623,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                 # n̂·e is unimodal in the slope y' (largest where n̂ ∥ e), so its minimum over the whole
                 # profile is at the samples or at y''s exact extremes: between two samples of a sharp
                 # 4 mm joint the flank turned 0.02° past α, and its brick missed α on the solids
-                s_ext = np.array(prof.slope_range())
-                n_ext = (np.outer(-s_ext, prof.frame.ex) + prof.frame.ey) / np.sqrt(1.0 + s_ext ** 2)[:, None]
-                ne = np.concatenate([nrm @ ee, n_ext @ ee])
+                ne = np.concatenate([nrm @ ee, extreme_normals(prof) @ ee])
                 viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
                 aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
             score = dist + penalty * aim + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
@@ -690,6 +688,13 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
+
+
+def extreme_normals(prof: PlanarProfile) -> np.ndarray:
+    """The unit normals of a 2D profile at its slope's exact extremes (spline overshoot included):
+    with the samples' they bound n̂·e over the whole profile."""
+    s_ext = np.array(prof.slope_range())
+    return (np.outer(-s_ext, prof.frame.ex) + prof.frame.ey) / np.sqrt(1.0 + s_ext ** 2)[:, None]
 
 
 def _worst_wrench_distance(rows, targets_, wrenches, least: float) -> float:
