@@ -446,9 +446,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     notes: list[str] = []
     spacing = 0.01 * structure.length_scale
     for it in range(1, max_iterations + 1):
-        if report.sites and all(st.index in fixed for st in report.sites):
-            notes.append(f"iteration {it}: every joint is taken as it is, so the design cannot change: stopped")
-            break
         t0 = time.perf_counter()
         statics = kin_struct.with_fixed(held)
         system = StaticSystem(statics, planar=planar)
