@@ -548,11 +548,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         times["realization"] += prep + wall * (1 - share)
         times["solids"] += wall * share
         joints.sort(key=lambda j: j.site.index)
-        if last is not None and all(j.realisation.evaluations == 1 and not j.split_problems for j in joints):
-            # each the previous iteration's joint (kept: one candidate), so the solids are its solids
-            notes.append(f"iteration {it}: every joint was kept as it was, so the design cannot change: stopped")
-            history.pop()
-            break
 
         step(f"iteration {it}: checking the new solids")
         t0 = time.perf_counter()

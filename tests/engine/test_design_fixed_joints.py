@@ -66,18 +66,6 @@ def scarecrow_25():
     return prisms_from_polygons(DS.scarecrow(), 10.0)
 
 
-def test_iterations_stop_once_every_joint_is_kept_as_it_was(scarecrow_25):
-    """The scarecrow at MOCCA's α 25°, which our 3-joint geometry cannot balance: in the third
-    iteration every joint is the second's (kept, one candidate each), so the solids would be the
-    second's too. The design stops there instead of repeating it to the fourth."""
-    from freecad_cone.design.pipeline import design_assembly
-
-    r = design_assembly(shapes=scarecrow_25, grounded=["base"], alpha_deg=25.0, max_iterations=4, workers=2)
-    assert not r.equilibrium_after
-    assert r.iterations == 2 and len(r.energy_history) == 2
-    assert any("every joint was kept as it was" in n for n in r.notes)
-
-
 def test_an_infeasible_kinematic_design_ends_the_iterations(scarecrow_25, monkeypatch):
     """When the second iteration's kinematic design cannot meet its bounds and constraints, its
     cones are not realised: the first iteration's design stands, and a note says why."""
