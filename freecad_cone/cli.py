@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 
 from . import __version__
@@ -172,13 +174,107 @@ def cmd_stability(args, out) -> int:
     return 0
 
 
-def _alpha(text: str):
-    if text.lower() in ("none", "off", "-"):
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        raise ModelError(f"--alpha must be a number of degrees or 'none', got '{text}'") from None
+def _interval(lo, hi, lo_open: bool, hi_open: bool) -> str:
+    """'(0, 90)', '>= 1', ... for the messages."""
+    if hi is None:
+        return f"{'>' if lo_open else '>='} {lo:g}"
+    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def _number(what: str, lo=None, hi=None, lo_open=False, hi_open=False, integer=False, none_words=()):
+    """An argparse type: a finite number (a whole one if ``integer``) in the given range, or None
+    for one of ``none_words``. Bad values raise ArgumentTypeError, which argparse prints as
+    "argument --OPTION: MESSAGE" (any other exception would become its generic "invalid ... value")."""
+    kind = "a whole number" if integer else "a number"
+    rng = _interval(lo, hi, lo_open, hi_open) if lo is not None else ""
+    if lo == 0 and not lo_open and hi is None:
+        allowed = f"a non-negative {kind[2:]} of {what}"
+    elif hi is not None:
+        allowed = f"{kind} of {what} in {rng}"
+    else:
+        allowed = f"{kind} of {what} {rng}".rstrip()
+    if none_words:
+        allowed += f", or '{none_words[0]}'"
+
+    def parse(text: str):
+        if text.strip().lower() in none_words:
+            return None
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not {kind}: give {allowed}") from None
+        ok = math.isfinite(value)
+        if ok and lo is not None:
+            ok = value > lo if lo_open else value >= lo
+        if ok and hi is not None:
+            ok = value < hi if hi_open else value <= hi
+        if not ok:
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text}")
+        return value
+
+    parse.__name__ = what  # argparse names the type in some of its own messages
+    return parse
+
+
+_alpha = _number("degrees", 0, 90, lo_open=True, hi_open=True, none_words=("none", "off", "-"))
+_lateral = _number("degrees", 0, 90, lo_open=True, hi_open=True)
+_iterations = _number("iterations", 1, integer=True)
+_min_radius = _number("mm", 0)
+_clearance = _number("mm", 0)
+
+
+def _existing_ancestor(full: str) -> str:
+    """The nearest of ``full``'s folders (or itself) that exists."""
+    while not os.path.lexists(full) and os.path.dirname(full) != full:
+        full = os.path.dirname(full)
+    return full
+
+
+def _missing_folder(folder: str) -> str:
+    """Why ``folder`` (which is not an existing folder) cannot be written into."""
+    found = _existing_ancestor(folder)
+    if found != folder and os.path.isdir(found):
+        return f"folder '{folder}' does not exist"
+    return f"'{found}' is a file, not a folder"
+
+
+def check_design_outputs(out: str | None, step_dir: str | None) -> None:
+    """--out and --step-dir of ``design``, checked before anything is designed or written:
+    ModelError saying what is wrong. --step-dir (and missing folders above it) is created later;
+    --out must be an .FCStd file name in an existing folder (or in the --step-dir to be created)."""
+    created = set()
+    if step_dir:
+        full = os.path.abspath(step_dir)
+        if os.path.lexists(full):
+            if not os.path.isdir(full):
+                raise ModelError(f"--step-dir {step_dir}: exists and is not a folder")
+            if not os.access(full, os.W_OK | os.X_OK):
+                raise ModelError(f"--step-dir {step_dir}: folder is not writable")
+        else:
+            found = _existing_ancestor(full)
+            if not os.path.isdir(found):
+                raise ModelError(f"--step-dir {step_dir}: '{found}' is a file, not a folder")
+            if not os.access(found, os.W_OK | os.X_OK):
+                raise ModelError(f"--step-dir {step_dir}: cannot create it, folder '{found}' is not writable")
+            while full != found:
+                created.add(full)
+                full = os.path.dirname(full)
+    if out:
+        full = os.path.abspath(out)
+        if os.path.isdir(full):
+            raise ModelError(f"--out {out}: is a folder; give the document to write (a name ending in .FCStd)")
+        if not full.lower().endswith(".fcstd"):
+            raise ModelError(f"--out {out}: the name must end in .FCStd (FreeCAD would write "
+                             f"'{os.path.basename(full)}.FCStd' instead)")
+        folder = os.path.dirname(full)
+        if folder in created:
+            return
+        if not os.path.isdir(folder):
+            raise ModelError(f"--out {out}: {_missing_folder(folder)}")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise ModelError(f"--out {out}: folder '{folder}' is not writable")
+        if os.path.lexists(full) and not (os.path.isfile(full) and os.access(full, os.W_OK)):
+            raise ModelError(f"--out {out}: exists and is not a writable file")
 
 
 def _progress_lines(err):
@@ -197,6 +293,7 @@ def _progress_lines(err):
 def cmd_design(args, out) -> int:
     from .design.pipeline import design_assembly
 
+    check_design_outputs(args.out, args.step_dir)  # before the design, which can take minutes
     doc, model = _load(args.file, args.assembly, with_brep=True)
     result = design_assembly(
         model, alpha_deg=args.alpha, joint_type=args.joint_type, sequence=_names(args.sequence, model, "--sequence"),
@@ -287,10 +384,29 @@ def cmd_export_step(args, out) -> int:
     from .fc.cone_joints import export_step
     from .fc.document import open_document
 
-    doc = open_document(args.file)
-    d = export_step(doc, args.outdir, args.assembly, clearance=args.clearance)
+    created = not os.path.lexists(args.outdir)
+    try:
+        doc = open_document(args.file)
+        d = export_step(doc, args.outdir, args.assembly, clearance=args.clearance)
+    except BaseException:
+        if created and os.path.isdir(args.outdir):  # made by export_step and left empty: remove it
+            try:
+                os.rmdir(args.outdir)
+            except OSError:
+                pass
+        raise
+    d["warnings"] = []
+    if args.clearance > 0 and not d["pairs"]:
+        d["warnings"].append(f"--clearance {args.clearance:g} mm has no cone joint to apply to (no ConeJoints "
+                             "group joining parts of the assembly): the parts are exported as they are")
+    for w in d["warnings"]:
+        args.err.write(f"freecad-cone: warning: {w}\n")
     out.write((json.dumps(d, indent=1, default=_json_default) if args.json else format_export(d)) + "\n")
     return 0
+
+
+_EXIT_STATUS = ("exit status: 0 the command ran (for design, the summary or JSON says whether the goals were "
+                "met); 2 bad input, with a one-line message; 1 internal error")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -338,29 +454,35 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_stability)
 
-    ds = sub.add_parser("design", help="design cone joints: stable and assemblable (MOCCA §5-6)")
+    ds = sub.add_parser("design", help="design cone joints: stable and assemblable (MOCCA §5-6)", epilog=_EXIT_STATUS)
     ds.add_argument("file", metavar="FILE.FCStd")
     ds.add_argument("--assembly", metavar="NAME")
     ds.add_argument("--alpha", type=_alpha, default=5.0, metavar="DEG",
-                    help="removal cone half-angle every part must keep ('none': no assemblability goal)")
+                    help="removal cone half-angle every part must keep, in (0, 90) degrees (default 5; "
+                         "'none': no assemblability goal)")
     ds.add_argument("--joint-type", choices=("n", "z", "auto"), default="auto",
                     help="n: one bump; z: a bump and a hollow (in 3D a ridge and a valley); auto: n, "
                          "then z where n does not hold (2D; in 3D auto is n)")
     ds.add_argument("--sequence", metavar="A,B,C",
                     help="assembly order (default: grounded parts, then the parts' order)")
-    ds.add_argument("--lateral", type=float, metavar="DEG", help="also stand when tilted by DEG in any direction")
+    ds.add_argument("--lateral", type=_lateral, metavar="DEG",
+                    help="also stand when tilted by DEG in any direction, in (0, 90) degrees")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")
     ds.add_argument("--mortise-tenon", action="store_true",
                     help="build each joint as its tilted mortise-and-tenon variant "
                          "(MOCCA Fig. 16d; 3D: a block over the patch)")
     ds.add_argument("--key", metavar="PART", help="design for single-key interlocking with this key (goes in last)")
-    ds.add_argument("--iterations", type=int, default=4, metavar="N", help="kinematic/geometric iterations (4)")
-    ds.add_argument("--min-radius", type=float, default=0.0, metavar="MM",
-                    help="smallest bend radius of a 2D joint (tool radius; keep it above a later --clearance)")
-    ds.add_argument("--out", metavar="OUT.FCStd", help="save the document with the ConeJoints group here")
-    ds.add_argument("--step-dir", metavar="DIR", help="write one STEP file per part here")
+    ds.add_argument("--iterations", type=_iterations, default=4, metavar="N",
+                    help="kinematic/geometric iterations, >= 1 (default 4)")
+    ds.add_argument("--min-radius", type=_min_radius, default=0.0, metavar="MM",
+                    help="smallest bend radius of a 2D joint, >= 0 (tool radius; keep it above a later --clearance)")
+    ds.add_argument("--out", metavar="OUT.FCStd",
+                    help="save the document with the ConeJoints group here (a name ending in .FCStd, in an "
+                         "existing folder)")
+    ds.add_argument("--step-dir", metavar="DIR", help="write one STEP file per part here (created if missing)")
     ds.add_argument("--progress", action="store_true", help="print each step of the design to stderr as it goes")
-    ds.add_argument("--json", action="store_true")
+    ds.add_argument("--json", action="store_true",
+                    help="print the result as JSON (verdicts before/after, joints, energy history, files)")
     ds.set_defaults(func=cmd_design)
 
     rg = sub.add_parser("rigidity", help="worst-case rigidity, worst load, mechanisms, reinforcement")
@@ -377,13 +499,16 @@ def build_parser() -> argparse.ArgumentParser:
     rg.add_argument("--json", action="store_true")
     rg.set_defaults(func=cmd_rigidity)
 
-    ex = sub.add_parser("export-step", help="one STEP file per part and one for the assembly (mm, by label)")
+    ex = sub.add_parser("export-step", help="one STEP file per part and one for the assembly (mm, by label)",
+                        epilog=_EXIT_STATUS)
     ex.add_argument("file", metavar="FILE.FCStd")
     ex.add_argument("outdir", metavar="OUTDIR", help="folder for the files (created if its parent exists)")
     ex.add_argument("--assembly", metavar="NAME")
-    ex.add_argument("--clearance", type=float, default=0.0, metavar="MM",
-                    help="inset one side of every cone joint (from a ConeJoints group) by this gap")
-    ex.add_argument("--json", action="store_true")
+    ex.add_argument("--clearance", type=_clearance, default=0.0, metavar="MM",
+                    help="inset one side of every cone joint (from a ConeJoints group) by this gap, >= 0 "
+                         "(a warning if there is no cone joint)")
+    ex.add_argument("--json", action="store_true",
+                    help="print the files, volumes, joined pairs and warnings as JSON")
     ex.set_defaults(func=cmd_export_step)
     return p
 

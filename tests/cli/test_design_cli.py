@@ -1,5 +1,6 @@
 """bin/freecad-cone design on a document: verdicts, realised joints, STEP files that re-import."""
 
+import hashlib
 import json
 import os
 import subprocess
@@ -52,7 +53,90 @@ def test_design_json_and_step(leaning, tmp_path):
 
 def test_design_bad_alpha_is_one_line(leaning):
     r = subprocess.run([BIN, "design", str(leaning), "--alpha", "steep"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2 and "--alpha" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "argument --alpha: 'steep' is not a number" in r.stderr and "(0, 90)" in r.stderr, r.stderr
+
+
+def _sha256(path) -> str:
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def _rejected(leaning, tmp_path, args, message):
+    """design with ``args`` fails in its argument checks: exit 2, one line holding ``message``, the
+    input unchanged and nothing written (the valid --out/--step-dir the call adds are not created)."""
+    before = _sha256(leaning)
+    existing = sorted(os.listdir(tmp_path))
+    extra = [] if "--out" in args else ["--out", str(tmp_path / "designed.FCStd")]
+    extra += [] if "--step-dir" in args else ["--step-dir", str(tmp_path / "step")]
+    r = subprocess.run([BIN, "design", str(leaning), *args, *extra, "--json"], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert r.stdout == "" and "Traceback" not in r.stderr and "internal error" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], r.stderr
+    assert _sha256(leaning) == before
+    assert sorted(os.listdir(tmp_path)) == existing
+    return lines[0]
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--alpha", "nan", "argument --alpha: must be a number of degrees in (0, 90), or 'none', got nan"),
+    ("--alpha", "inf", "argument --alpha: must be a number of degrees in (0, 90), or 'none', got inf"),
+    ("--alpha", "-5", "argument --alpha: must be a number of degrees in (0, 90), or 'none', got -5"),
+    ("--alpha", "90", "argument --alpha: must be a number of degrees in (0, 90), or 'none', got 90"),
+    ("--alpha", "0", "argument --alpha: must be a number of degrees in (0, 90), or 'none', got 0"),
+    ("--alpha", "abc", "argument --alpha: 'abc' is not a number: give a number of degrees in (0, 90), or 'none'"),
+    ("--iterations", "0", "argument --iterations: must be a whole number of iterations >= 1, got 0"),
+    ("--iterations", "-1", "argument --iterations: must be a whole number of iterations >= 1, got -1"),
+    ("--iterations", "2.5", "argument --iterations: '2.5' is not a whole number"),
+    ("--min-radius", "-1", "argument --min-radius: must be a non-negative number of mm, got -1"),
+    ("--min-radius", "nan", "argument --min-radius: must be a non-negative number of mm, got nan"),
+    ("--lateral", "-5", "argument --lateral: must be a number of degrees in (0, 90), got -5"),
+    ("--lateral", "90", "argument --lateral: must be a number of degrees in (0, 90), got 90"),
+    ("--lateral", "inf", "argument --lateral: must be a number of degrees in (0, 90), got inf"),
+])
+def test_design_bad_number_is_rejected_before_designing(leaning, tmp_path, option, value, message):
+    line = _rejected(leaning, tmp_path, [option, value], message)
+    assert line.endswith("(see 'freecad-cone design --help')")
+
+
+@pytest.mark.parametrize("case, message", [
+    ("out_is_folder", "is a folder"),
+    ("out_missing_parent", "does not exist"),
+    ("out_parent_is_file", "is a file, not a folder"),
+    ("out_not_fcstd", "must end in .FCStd"),
+    ("step_dir_is_file", "exists and is not a folder"),
+    ("step_dir_under_file", "is a file, not a folder"),
+])
+def test_design_bad_output_path_is_rejected_before_designing(leaning, tmp_path, case, message):
+    afile = tmp_path / "afile"
+    afile.write_text("not a folder")
+    (tmp_path / "folder").mkdir()
+    args = {
+        "out_is_folder": ["--out", str(tmp_path / "folder")],
+        "out_missing_parent": ["--out", str(tmp_path / "no" / "such" / "designed.FCStd")],
+        "out_parent_is_file": ["--out", str(afile / "designed.FCStd")],
+        "out_not_fcstd": ["--out", str(tmp_path / "designed.step")],
+        "step_dir_is_file": ["--step-dir", str(afile)],
+        "step_dir_under_file": ["--step-dir", str(afile / "sub")],
+    }[case]
+    line = _rejected(leaning, tmp_path, args, message)
+    assert line.startswith(f"freecad-cone: {args[0]} {args[1]}: ")
+    assert afile.read_text() == "not a folder" and os.listdir(tmp_path / "folder") == []
+
+
+def test_output_checks_in_process(tmp_path):
+    """check_design_outputs needs no FreeCAD: an --out inside the --step-dir that design creates is fine."""
+    from freecad_cone.cli import check_design_outputs
+    from freecad_cone.errors import ModelError
+
+    step = tmp_path / "new" / "step"
+    check_design_outputs(str(step / "designed.FCStd"), str(step))
+    check_design_outputs(str(tmp_path / "new" / "designed.FCStd"), str(step))
+    check_design_outputs(str(tmp_path / "designed.fcstd"), None)  # FreeCAD keeps any case of .FCStd
+    with pytest.raises(ModelError, match="does not exist"):
+        check_design_outputs(str(tmp_path / "other" / "designed.FCStd"), str(step))
+    assert os.listdir(tmp_path) == []
 
 
 def test_output_folder_outside_the_shared_ones_is_written_on_the_host():

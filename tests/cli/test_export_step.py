@@ -1,5 +1,6 @@
 """bin/freecad-cone export-step: one STEP file per part plus assembly.step, read back and checked."""
 
+import hashlib
 import json
 import os
 import subprocess
@@ -65,6 +66,12 @@ FIXTURES = textwrap.dedent('''
         cone_joints.write_cone_joints(d, asm, Result())
         save_as(d, os.path.join(out, "cone.FCStd"))
         App.closeDocument(d.Name)
+
+        d = App.newDocument("empty")
+        build.new_assembly(d)
+        d.recompute()
+        save_as(d, os.path.join(out, "empty.FCStd"))
+        App.closeDocument(d.Name)
     except Exception:
         traceback.print_exc()
         rc = 1
@@ -108,6 +115,7 @@ def test_one_file_per_part_named_by_label(fixtures, tmp_path):
     d = export(doc, out)
     assert sorted(os.listdir(out)) == ["Block_1.step", "Block_1_2.step", "assembly.step", "assembly_2.step"]
     assert set(d["files"]) == {"Block 1", "Block_1", "assembly"} and d["clearance"] == 0.0
+    assert d["warnings"] == []
     assert d["assembly"] == str(out / "assembly.step")
     volumes = document_volumes(doc)
     assert volumes == pytest.approx({"Block 1": 1000.0, "Block_1": 120.0, "assembly": np.pi * 9 * 8}, rel=1e-9)
@@ -141,6 +149,7 @@ def test_cone_joint_parts_and_clearance(fixtures, tmp_path):
 
     gap = 0.1
     d1 = export(doc, tmp_path / "c1", "--clearance", str(gap))
+    assert d1["warnings"] == []
     (pair,) = d1["pairs"]
     assert pair["distance"] == pytest.approx(gap, rel=1e-4)
     p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], [0, 0, 1], [0, 1, 0], "n", (2.0, 1.5, 2.0))
@@ -161,6 +170,8 @@ def test_cone_joint_parts_and_clearance(fixtures, tmp_path):
     ("no_parent", "does not exist"),
     ("outdir_is_file", "exists and is not a folder"),
     ("negative", "non-negative"),
+    ("nan", "argument --clearance: must be a non-negative number of mm, got nan"),
+    ("not_a_number", "argument --clearance: 'abc' is not a number"),
 ])
 def test_bad_input_one_line_exit_2(fixtures, tmp_path, case, message):
     doc, outdir, extra = fixtures / "labels.FCStd", tmp_path / "out", []
@@ -171,9 +182,37 @@ def test_bad_input_one_line_exit_2(fixtures, tmp_path, case, message):
     elif case == "outdir_is_file":
         outdir.write_text("x")
     else:
-        extra = ["--clearance", "-0.5"]
+        extra = ["--clearance", {"negative": "-0.5", "nan": "nan", "not_a_number": "abc"}[case]]
     r = run("export-step", str(doc), str(outdir), *extra)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert r.stdout == ""
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], r.stderr
+    if case != "outdir_is_file":
+        assert not os.path.exists(outdir)
+
+
+def test_clearance_without_cone_joints_warns(fixtures, tmp_path):
+    """--clearance on parts no ConeJoints group joins: exported as they are, with a warning (exit 0)."""
+    r = run("export-step", str(fixtures / "labels.FCStd"), str(tmp_path / "out"), "--clearance", "0.1", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["pairs"] == [] and d["clearance"] == 0.1
+    (warning,) = d["warnings"]
+    assert "--clearance 0.1 mm has no cone joint to apply to" in warning
+    assert r.stderr.strip().splitlines() == [f"freecad-cone: warning: {warning}"]
+    assert len(os.listdir(tmp_path / "out")) == 4
+    r = run("export-step", str(fixtures / "labels.FCStd"), str(tmp_path / "text"), "--clearance", "0.1")
+    assert r.returncode == 0 and "has no cone joint to apply to" in r.stderr and "warning" not in r.stdout
+
+
+def test_failed_export_removes_only_the_folder_it_created(fixtures, tmp_path):
+    doc = fixtures / "empty.FCStd"
+    before = hashlib.sha256(doc.read_bytes()).hexdigest()
+    r = run("export-step", str(doc), str(tmp_path / "new"))
+    assert r.returncode == 2 and "has no parts to export" in r.stderr, r.stderr
+    assert not os.path.exists(tmp_path / "new")  # created by the command, left empty: removed
+    (tmp_path / "mine").mkdir()
+    r = run("export-step", str(doc), str(tmp_path / "mine"))
+    assert r.returncode == 2 and os.path.isdir(tmp_path / "mine")  # the user's own folder stays
+    assert hashlib.sha256(doc.read_bytes()).hexdigest() == before
