@@ -52,6 +52,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 from scipy.interpolate import make_lsq_spline
 
+from ..motion.shapes import GPROP_EPS
 from ..occ import boolean, is_occ_error
 from .profiles import BicubicPatch, PlanarProfile
 
@@ -60,11 +61,6 @@ from .profiles import BicubicPatch, PlanarProfile
 
 def box(corner, size) -> TopoDS_Shape:
     return BRepPrimAPI_MakeBox(gp_Pnt(*map(float, corner)), *map(float, size)).Shape()
-
-
-#: relative accuracy of the adaptive Gauss integration of volumes and areas (the default,
-#: non-adaptive rule is only ~1e-4 accurate on the curved B-spline faces)
-GPROP_EPS = 1e-10
 
 
 def volume(shape) -> float:

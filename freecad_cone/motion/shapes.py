@@ -47,16 +47,22 @@ def transformed(shape: TopoDS_Shape, pose: Pose) -> TopoDS_Shape:
     return BRepBuilderAPI_Transform(shape, trsf, True).Shape()
 
 
+#: relative accuracy of the adaptive Gauss integration of volumes and areas. OCC's default rule is
+#: not adaptive: on a block split by a deep B-spline hook it gave the new block a volume 2.2 % off
+#: (its centroid 0.1 mm), and those masses went into the equilibrium test of designed solids
+GPROP_EPS = 1e-10
+
+
 def volume_centroid(shape: TopoDS_Shape) -> tuple[float, np.ndarray]:
     props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props)
+    BRepGProp.VolumeProperties_s(shape, props, GPROP_EPS)
     c = props.CentreOfMass()
     return float(props.Mass()), np.array([c.X(), c.Y(), c.Z()])
 
 
 def area_centroid(shape: TopoDS_Shape) -> tuple[float, np.ndarray]:
     props = GProp_GProps()
-    BRepGProp.SurfaceProperties_s(shape, props)
+    BRepGProp.SurfaceProperties_s(shape, props, GPROP_EPS)
     c = props.CentreOfMass()
     return float(props.Mass()), np.array([c.X(), c.Y(), c.Z()])
 

@@ -232,9 +232,6 @@ def from_assembly(assembly: Assembly, density: float | None = None, tol: float |
         shapes.append((part.name, S.transformed(S.shape_from_brep(part.brep), part.placement)))
         dens[part.name] = density if density is not None else (
             parse_density(part.material.get("Density")) or DEFAULT_DENSITY)
-    st = from_shapes(shapes, assembly.grounded, dens, tol=tol, rel_tol=rel_tol, samples=samples)
-    for b in st.bodies:  # the reader's volume and centroid are FreeCAD's own; keep them when present
-        p = assembly.parts[b.name]
-        if p.volume > 0:
-            b.volume, b.centroid = float(p.volume), np.asarray(p.centroid, float)
-    return st
+    # the bodies' volumes and centroids are OCC's adaptive integrals of the BREP, not the reader's
+    # (FreeCAD's Shape.Volume uses the default rule: 0.06 % off on a designed part, 2 % on a deep hook)
+    return from_shapes(shapes, assembly.grounded, dens, tol=tol, rel_tol=rel_tol, samples=samples)
