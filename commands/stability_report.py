@@ -14,13 +14,15 @@ class Command(_common.AssemblyCommand):
         from freecad_cone.fc.writer import transaction
         from freecad_cone.motion import analyse_stability
 
-        result = analyse_stability(read_assembly(doc, assembly.Name, with_brep=True), tilt=True)
+        # planar (3 DOF per part) when the parts are prisms along one axis, as `design` and the CLI's
+        # `stability` judge them; the tilt sweep tilts out of their plane, so with it "auto" stays 3D
+        result = analyse_stability(read_assembly(doc, assembly.Name, with_brep=True), tilt=True, planar="auto")
         d = result.to_dict()
         with transaction(doc, "freecad-cone: stability report"):
             rep = add_report(doc, "StabilityReport", d, {
                 "Equilibrium": bool(d["equilibrium"]), "Energy": float(d["energy"]),
                 "Contacts": int(d["contacts"]), "TiltAngle": float(d.get("tilt_angle_deg") or 0.0),
-                "Parts": d["parts"],
+                "Parts": d["parts"], "Analysis": d["analysis"],
             })
             add_points_feature(doc, "StabilityContacts", [c.points for c in result.contacts])
         _common.show_result(self.menu, result.summary() + f"\nreport: {rep.Label}")

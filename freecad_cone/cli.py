@@ -157,16 +157,29 @@ def _names(text: str | None, model, what: str):
     return out
 
 
+_PLANAR = {"auto": "auto", "yes": True, "no": False}  # --planar: analyse_stability's planar
+
+
 def cmd_stability(args, out) -> int:
     from .motion import analyse_stability
 
     _, model = _load(args.file, args.assembly, with_brep=True)
     key = _names(args.key, model, "--key")
-    result = analyse_stability(
-        model, alpha_deg=args.alpha, sequence=_names(args.sequence, model, "--sequence"), tilt=args.tilt,
-        tilt_axis=_floats(args.tilt_axis, 3, "--tilt-axis") if args.tilt_axis else None,
-        friction=args.friction, key=key[0] if key else None, support_free=args.support_free,
-    )
+    planar = _PLANAR[args.planar]
+    try:
+        result = analyse_stability(
+            model, alpha_deg=args.alpha, sequence=_names(args.sequence, model, "--sequence"), tilt=args.tilt,
+            tilt_axis=_floats(args.tilt_axis, 3, "--tilt-axis") if args.tilt_axis else None,
+            friction=args.friction, key=key[0] if key else None, support_free=args.support_free, planar=planar,
+        )
+    except ModelError as e:
+        msg = str(e)
+        if planar is True and msg.startswith("planar analysis"):  # the engine's "planar analysis needs/can ..."
+            if msg.startswith("planar analysis needs parts"):  # no Structure.prism_axis
+                msg = ("the parts have no common prism axis (planar analysis needs prisms along one axis and "
+                       "contacts whose normals span their plane)")
+            raise ModelError(f"--planar yes: {msg}; use --planar auto or no") from None
+        raise
     if args.json:
         out.write(json.dumps(result.to_dict(), indent=1, default=_json_default) + "\n")
     else:
@@ -451,6 +464,10 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--friction", type=float, metavar="MU", help="Coulomb friction coefficient (default none)")
     st.add_argument("--key", metavar="PART", help="test single-key interlocking with this key part")
     st.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium?")
+    st.add_argument("--planar", choices=tuple(_PLANAR), default="auto",
+                    help="3 DOF per part in the plane of prisms along one axis: auto (default) when the parts "
+                    "are such prisms, gravity is in their plane and any tilt is about their axis (in 3D every "
+                    "prism is free to slide along its axis), yes (error if not possible), no (always 3D)")
     st.add_argument("--json", action="store_true")
     st.set_defaults(func=cmd_stability)
 

@@ -68,6 +68,20 @@ class StabilityResult:
     support_free: bool | None = None
     unsupported_stages: list[str] = field(default_factory=list)  # the part whose addition left a stage unstable
     time_ms: float = 0.0
+    prism_axis: list[float] | None = None  # the parts' common prism axis, if any (planar or not)
+    planar_requested: bool | str = False  # what was asked: True, False or "auto"
+    planar_note: str | None = None  # why the analysis is 3D although the parts are prisms along one axis
+
+    @property
+    def analysis(self) -> str:
+        """'planar' (3 DOF per part, in the plane normal to the prism axis) or '3D' (6 DOF per part)."""
+        return "planar" if self.planar else "3D"
+
+    def analysis_line(self) -> str:
+        """'analysis: planar, 3 DOF per part (prism axis 0, 1, 0)', or 'analysis: 3D' with planar_note if any."""
+        if self.planar:
+            return f"analysis: planar, 3 DOF per part (prism axis {_axis_text(self.prism_axis)})"
+        return "analysis: 3D" + (f" ({self.planar_note})" if self.planar_note else "")
 
     def to_dict(self) -> dict:
         return {
@@ -93,10 +107,15 @@ class StabilityResult:
             "support_free": self.support_free,
             "unsupported_stages": list(self.unsupported_stages),
             "time_ms": self.time_ms,
+            "analysis": self.analysis,
+            "prism_axis": self.prism_axis,
+            "planar_requested": self.planar_requested,
+            "planar_note": self.planar_note,
         }
 
     def summary(self) -> str:
-        lines = [f"equilibrium: {'yes' if self.equilibrium else 'NO'} (energy {self.energy:.3g}, force-based "
+        lines = [self.analysis_line(),
+                 f"equilibrium: {'yes' if self.equilibrium else 'NO'} (energy {self.energy:.3g}, force-based "
                  f"{self.energy_force:.3g}); {len(self.contacts)} contacts, {len(self.skipped)} skipped"]
         for n, p in self.parts.items():
             flags = [k for k, v in (("grounded", p.grounded), ("moves", p.movable)) if v]
@@ -115,6 +134,28 @@ class StabilityResult:
             lines.append(f"  skipped {s.part_a}/{s.face_a} – {s.part_b}/{s.face_b}: {s.reason}")
         lines.append(f"time: {self.time_ms:.0f} ms")
         return "\n".join(lines)
+
+
+def _axis_text(axis) -> str:
+    """'0, 1, 0' for an axis (rounded to 4 decimals, no '-0')."""
+    return ", ".join(f"{round(float(x), 4) + 0.0:g}" for x in axis)
+
+
+def _planar_note(structure: Structure, gravity, sweep: bool, tilt_axis, requested) -> str | None:
+    """Why a 3D analysis of parts that are prisms along one axis (None if they are not): reporting only,
+    the choice itself is :func:`_planar_possible`'s."""
+    axis = structure.prism_axis
+    if axis is None:
+        return None
+    where = f"the parts are prisms along {_axis_text(axis)}"
+    if requested is False:
+        return f"as asked; {where}, so each is also free to slide along it"
+    g = np.asarray(gravity, float) / np.linalg.norm(gravity)
+    if abs(g @ axis) > 1e-9:
+        return f"{where}, but gravity is not in their plane"
+    if sweep:
+        return f"{where}, but the tilt sweep tilts out of their plane; tilt about the prism axis to stay planar"
+    return f"{where}, but the tilt axis is not the prism axis"
 
 
 def _cone_result(cone: CircularCone, alpha_deg: float | None) -> tuple[float, bool, list | None]:
@@ -215,6 +256,7 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
     seq = list(sequence) if sequence is not None else structure.names
     structure = structure.reordered(seq)
     seq = structure.names
+    requested = planar if planar == "auto" else bool(planar)
     if planar == "auto":
         planar = _planar_possible(structure, gravity, tilt and tilt_axis is None, tilt_axis)
     planar = bool(planar)
@@ -234,7 +276,11 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
         relative_energy=motion.relative_energy, contacts=structure.contacts, skipped=structure.skipped,
         parts=parts, sequence=seq, alpha_deg=alpha_deg, planar=planar, friction=friction,
         gravity=[float(x) for x in np.asarray(gravity, float) / np.linalg.norm(gravity)],
-        tolerance=structure.tolerance)
+        tolerance=structure.tolerance,
+        prism_axis=None if structure.prism_axis is None else [float(x) for x in structure.prism_axis],
+        planar_requested=requested,
+        planar_note=None if planar else _planar_note(structure, gravity, tilt and tilt_axis is None, tilt_axis,
+                                                     requested))
     if tilt or tilt_axis is not None:
         tr = tilt_analysis(system, gravity, axis=tilt_axis, n_azimuths=n_azimuths, tol_deg=tilt_tol_deg)
         result.tilt_angle_deg = tr.angle_deg

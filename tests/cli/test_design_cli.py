@@ -178,3 +178,46 @@ def test_design_unknown_key_is_one_line(leaning):
                        timeout=120)
     assert r.returncode == 2 and "--key" in r.stderr and "nosuchpart" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def _stability(*args):
+    r = subprocess.run([BIN, "stability", *map(str, args)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def test_stability_judges_a_planar_key_design_as_design_does(leaning, tmp_path):
+    """design --key judges interlocking in the plane (the parts are prisms along y); stability's
+    default --planar auto does the same, --planar no is the 3D analysis, in which every prism can
+    slide along y and so nothing interlocks."""
+    out = tmp_path / "keyed.FCStd"
+    r = subprocess.run([BIN, "design", str(leaning), "--key", "c2", "--out", str(out), "--json"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["planar"] is True and d["goals_after"] == {"interlocking": True}
+
+    auto = json.loads(_stability(out, "--key", "c2_cone", "--json"))
+    assert auto["interlocking"] is True
+    assert auto["planar"] is True and auto["analysis"] == "planar" and auto["planar_requested"] == "auto"
+    assert auto["prism_axis"] == pytest.approx([0, 1, 0], abs=1e-9) and auto["planar_note"] is None
+    text = _stability(out, "--key", "c2_cone", "--planar", "yes")
+    assert text.splitlines()[0] == "analysis: planar, 3 DOF per part (prism axis 0, 1, 0)", text
+    assert "single-key interlocking with key c2_cone: yes" in text
+
+    text = _stability(out, "--key", "c2_cone", "--planar", "no")
+    assert text.splitlines()[0].startswith("analysis: 3D (as asked; the parts are prisms along 0, 1, 0"), text
+    assert "single-key interlocking with key c2_cone: no" in text
+    # a tilt sweep leaves the plane: auto stays 3D and says why
+    swept = json.loads(_stability(out, "--tilt", "--json"))
+    assert swept["analysis"] == "3D" and "tilt sweep" in swept["planar_note"]
+
+
+def test_stability_planar_yes_on_a_plain_stack_is_one_line(leaning):
+    """The undesigned stack's contact normals are all parallel: they fix no prism axis, so auto is 3D
+    and yes is a one-line error (exit 2)."""
+    assert _stability(leaning).splitlines()[0] == "analysis: 3D"
+    r = subprocess.run([BIN, "stability", str(leaning), "--planar", "yes"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "--planar yes: the parts have no common prism axis" in r.stderr, r.stderr

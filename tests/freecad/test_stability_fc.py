@@ -50,6 +50,7 @@ def test_box_on_grounded_slab(doc, command):
     rep = doc.getObject("StabilityReport")
     assert rep.Equilibrium is True and rep.Energy == 0.0
     assert rep.Contacts == 1
+    assert rep.Analysis == "3D"  # planar="auto": one contact fixes no prism axis
     # frictionless (the command's default): any tilt lets the box slide off
     assert rep.TiltAngle == 0.0
     parts = json.loads(rep.Parts)
@@ -61,11 +62,36 @@ def test_box_on_grounded_slab(doc, command):
     assert parts["Slab"]["grounded"] and parts["Slab"]["disassembly_cone_deg"] == pytest.approx(180.0)
     data = json.loads(rep.Json)
     assert data["equilibrium"] is True and data["contacts"] == 1 and data["energy_force"] == 0.0
+    assert data["analysis"] == "3D" and data["planar"] is False and data["planar_requested"] == "auto"
     # the contact polygon is the box's footprint on the slab's top face
     (wire,) = doc.getObject("StabilityContacts").Shape.Wires
     assert Part.Face(wire).Area == pytest.approx(BOX[0] * BOX[1], rel=1e-9)
     bb = wire.BoundBox
     assert (bb.XMin, bb.XMax, bb.YMin, bb.YMax, bb.ZMin, bb.ZMax) == pytest.approx((-10, 10, -15, 15, 10, 10), abs=1e-6)
+
+
+def test_prisms_along_one_axis_record_the_mode(doc, command):
+    """Boxes of one depth along y whose contacts (z and x) fix that axis: prisms along y. The command
+    asks for planar="auto" with its tilt sweep, which tilts out of their plane: 3D, and the report
+    says so and why; without the sweep "auto" analyses them in the plane."""
+    from freecad_cone.fc.reader import read_assembly
+    from freecad_cone.motion import analyse_stability
+
+    asm = build.new_assembly(doc)
+    slab = build.add_box(asm, "Slab", 60.0, 5.0, 10.0, App.Placement(App.Vector(0, 0, -10), App.Rotation()))
+    build.add_box(asm, "Wall", 10.0, 5.0, 30.0, App.Placement(App.Vector(0, 0, 0), App.Rotation()))
+    build.add_box(asm, "Block", 20.0, 5.0, 10.0, App.Placement(App.Vector(10, 0, 0), App.Rotation()))
+    build.ground(asm, slab)
+    doc.recompute()
+    _activate(command, doc)
+    rep = doc.getObject("StabilityReport")
+    assert rep is not None and rep.Contacts == 3 and rep.Analysis == "3D"
+    data = json.loads(rep.Json)
+    assert data["prism_axis"] == pytest.approx([0, 1, 0], abs=1e-9)
+    assert data["planar_requested"] == "auto" and "tilt sweep" in data["planar_note"]
+    res = analyse_stability(read_assembly(doc, asm.Name, with_brep=True), planar="auto")
+    assert res.planar and res.equilibrium
+    assert res.summary().splitlines()[0] == "analysis: planar, 3 DOF per part (prism axis 0, 1, 0)"
 
 
 # samples.leaning_pair: three 10 mm cubes (5 mm deep), each shifted by `offset` along x. The two
@@ -84,6 +110,7 @@ def test_leaning_stack(doc, command, offset):
     rep = doc.getObject("StabilityReport")
     assert rep is not None
     assert rep.Contacts == 2
+    assert rep.Analysis == "3D"  # contact normals all along z fix no prism axis
     assert rep.Equilibrium is stable
     data = json.loads(rep.Json)
     if stable:
