@@ -74,11 +74,12 @@ class ConeDistances:
         """(L, k): dist²(F_k, cone(A_l)) for each of the L matrices ``a`` (L, d, m), solved as one
         batch. ``lanes``: each A_l's key for the remembered passive sets (several searches in
         lockstep keep their own; default None, one shared). A key without sets of its own starts
-        from the shared ones; each key then keeps the sets of its last A_l."""
+        from the shared ones; each key then keeps the sets of its last A_l. ``faces`` (L, k, d):
+        each A_l its own rows F_k."""
         a = np.asarray(a, float)
         faces = np.asarray(faces, float)
         n_a, d, m = a.shape
-        k = len(faces)
+        k = faces.shape[-2] if faces.ndim == 3 else len(faces)
         if k == 0:
             return np.zeros((n_a, 0))
         lanes = [None] * n_a if lanes is None else list(lanes)
@@ -90,7 +91,11 @@ class ConeDistances:
                 idx[g * k:(g + 1) * k], used[g * k:(g + 1) * k] = sets[0], sets[1]
                 remembered[g * k:(g + 1) * k] = True
         # each row's matrix, and its right-hand side
-        of, rhs = (None, faces) if n_a == 1 else (np.repeat(np.arange(n_a), k), np.tile(faces, (n_a, 1)))
+        if faces.ndim == 3:
+            rhs = faces.reshape(n_a * k, d)
+        else:
+            rhs = faces if n_a == 1 else np.tile(faces, (n_a, 1))
+        of = None if n_a == 1 else np.repeat(np.arange(n_a), k)
         dist = self._active_set(a, of, rhs, idx, used, remembered)
         todo = np.flatnonzero(np.isnan(dist))
         for i in todo:

@@ -216,6 +216,8 @@ class KinematicResult:
     wrenches: dict[int, list[np.ndarray]] = field(default_factory=dict)
     #: the bounds and constraints met (IPOPT converged, or violated by at most 1e-7)
     feasible: bool = True
+    #: per site, the load vector (``LoadCase.w``) of the case each of its ``wrenches`` is for
+    wrench_loads: dict[int, list[np.ndarray]] = field(default_factory=dict)
 
 
 def _moment_matrix(system: StaticSystem, point) -> np.ndarray:
@@ -472,6 +474,7 @@ class KinematicDesign:
 
         params: dict[int, dict] = {}
         wrench_expr: dict[int, list] = {}
+        wrench_loads: dict[int, list] = {}
         prev = {c.site.index: c for c in initial.cones} if initial else {}
         aperture_sum = 0
         for s in self.sites:
@@ -578,6 +581,7 @@ class KinematicDesign:
                     lam = var(f"l{ci}_{s.index}", len(site_rows[s.index]), 0.0, ca.inf, 0.1)
                     f = sum(lam[k] * r for k, r in enumerate(site_rows[s.index]))
                 wrench_expr.setdefault(s.index, []).append(f)
+                wrench_loads.setdefault(s.index, []).append(case.w)
                 res = res + self._place(f, s.part_a, s.part_b)
             if self.kept is not None and self.kept.nrows:
                 rows = np.arange(self.kept.nrows)
@@ -649,7 +653,7 @@ class KinematicDesign:
         eq = feasible and (e_val <= ENERGY_TOL * len(cases) if phase == 1 else True)
         wrenches = {i: [np.array(ca.Function("w", [X], [f])(xv)).ravel() for f in fs] for i, fs in wrench_expr.items()}
         return KinematicResult(cones, directions, e_val, eq, assemblable, phase == 2, status, wrenches=wrenches,
-                               feasible=feasible)
+                               feasible=feasible, wrench_loads=wrench_loads)
 
     @staticmethod
     def _settled(energy_fn, n_cases: int, lbx, ubx, lbg, ubg):

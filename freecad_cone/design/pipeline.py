@@ -59,6 +59,7 @@ from .realize import (
     BoundaryDistance,
     LoopDistance,
     MeshDistance,
+    OwnWeight,
     PatchSite,
     PlanarSite,
     Realisation,
@@ -113,6 +114,14 @@ KEEP_JOINTS = True
 #: 18 with this rule (docs/design.md, "Realised joints taken as they are"). False: the paper's
 #: relaxation (3D always has it: its realiser cannot keep a joint)
 FIX_MISSED_JOINTS = True
+#: 2D, under gravity, iterations 2+: a joint that alone holds its part (``lone``) is searched for
+#: the wrenches its own profile leaves it: the section it moves between the two parts changes the
+#: part's weight and centroid (``realise_planar(own_weight=…)``), while the kinematic wrenches are
+#: for the masses before it (on the Tree-like puzzle's 32 mm arms an arm lost 15 % of its section,
+#: its centroid 1.9 mm out). With it the 22 mm branches are designed; from iteration 1 on, where
+#: the masses are the original parts', 14 of the family's 20 sizes were instead of 17
+#: (docs/design.md, "The designed solids' masses", session 19)
+OWN_WEIGHT = True
 
 
 @dataclass
@@ -172,9 +181,11 @@ class DesignResult:
         }
 
     def summary(self) -> str:
+        # with a key, gravity is tested with the key held too (it goes in last and holds the rest)
+        held = " with the key held" if "interlocking" in self.goals_after else ""
         lines = [f"cone-joint design: {len(self.joints)} joint(s), {'planar' if self.planar else '3D'}, "
                  f"{self.iterations} iteration(s)",
-                 f"equilibrium: before {self.equilibrium_before}, after {self.equilibrium_after} "
+                 f"equilibrium{held}: before {self.equilibrium_before}, after {self.equilibrium_after} "
                  f"(relative energy {self.energy_before:.3g} -> {self.energy_after:.3g})",
                  f"assemblable (alpha {self.alpha_deg}): before {self.assemblable_before}, "
                  f"after {self.assemblable_after}"]
@@ -189,7 +200,8 @@ class DesignResult:
                          f"cone {j.half_angle_deg:.1f} deg{unmet}")
         for key, val in self.goals_after.items():
             if key != "unsupported_stages":
-                lines.append(f"{key.replace('_', '-')}: before {self.goals_before.get(key)}, after {val}")
+                mode = " (in the parts' plane)" if self.planar and key == "interlocking" else ""
+                lines.append(f"{key.replace('_', '-')}{mode}: before {self.goals_before.get(key)}, after {val}")
         lines += [f"  kept {k['parts'][0]} - {k['parts'][1]}: {k['reason']}" for k in self.kept]
         lines += [f"note: {n}" for n in self.notes]
         lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.time_s.items()))
@@ -388,7 +400,12 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         dens = density if density is not None else DEFAULT_DENSITY
     else:
         raise TypeError("design_assembly needs a model or shapes")
-    # OCC's volumes and centroids throughout (FreeCAD's Shape.Volume is ~1e-4 off on B-spline faces)
+    if key is None and not grounded:
+        raise ModelError("no part is grounded: under gravity nothing can stand. Ground the part the "
+                         "assembly stands on (Assembly workbench: Toggle grounded), or design for "
+                         "single-key interlocking (key)")
+    # OCC's adaptive volumes and centroids throughout (FreeCAD's Shape.Volume uses the default rule,
+    # off on B-spline faces: motion.shapes.GPROP_EPS)
     structure = from_shapes(named, grounded, dens, workers=workers, heartbeat=beat, heartbeat_s=HEARTBEAT_S)
     original = dict(named)
     names = [n for n, _ in named]
@@ -501,8 +518,15 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
             # a part held by this joint alone may come out along the joint's own u, whatever
             # the kinematic design's direction (its box model cannot tell which way a hook opens)
             direction = None if b in lone else kin.directions.get(b)
+            # the site's joint of the previous iteration, as built into the solids (those masses are the kinematic's)
+            prev = None if previous is None else next(
+                (j for j in previous.joints if j.site.index == site.index and not j.split_problems), None)
             if planar and b in lone:
                 opts["lone"] = True
+                if OWN_WEIGHT and previous is not None and key is None and b in system.col:
+                    own = _own_weight(site, kin, system, _thickness(original[b], axis), prev)
+                    if own is not None:
+                        opts["own_weight"] = own
             if not planar and direction is None and key is None and abs(site.normal @ g) < SIDE_CONTACT_COS:
                 # a part hung on a wall by this joint alone: a hook sheared further, searched finer
                 opts["max_tilt_deg"], opts["tilt_grid"] = LONE_PATCH_TILT_DEG, LONE_TILT_GRID
@@ -511,7 +535,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 oblique = float(np.degrees(np.arccos(np.clip(direction @ site.normal, -1.0, 1.0))))
                 opts["max_tilt_deg"] = min(MAX_PATCH_TILT_DEG, max(45.0, oblique + 15.0))
             if planar and previous is not None and (KEEP_JOINTS or site.index in fixed):
-                prev = next((j for j in previous.joints if j.site.index == site.index and not j.split_problems), None)
                 if prev is not None:
                     rz0 = prev.realisation
                     opts["keep"] = (rz0.kind, [math.radians(rz0.params["tilt_deg"])]
@@ -666,6 +689,28 @@ def _independent_batches(cones: list[SiteCone]) -> list[list[SiteCone]]:
     for i in range(len(cones)):
         groups.setdefault(colour[i], []).append(i)
     return [[cones[i] for i in sorted(v)] for _, v in sorted(groups.items(), key=lambda kv: min(kv[1]))]
+
+
+def _thickness(shape, axis) -> float:
+    lo, hi = S.bounding_box(shape)
+    return abs(float((hi - lo) @ np.asarray(axis, float)))
+
+
+def _own_weight(site: JointSite, kin: KinematicResult, system: StaticSystem, thickness: float,
+                previous: JointDesign | None) -> OwnWeight | None:
+    """Part B's weight per mm² of its section in each of the site's load cases (the case's own
+    units: its load vector over B's volume), and the section the kinematic masses already give B
+    here (``previous``: the last iteration's joint, built into the solids those masses are of)."""
+    loads = kin.wrench_loads.get(site.index)
+    if not loads or len(loads) != len(kin.wrenches.get(site.index) or []):
+        return None
+    c = system.col[site.part_b]
+    volume = system.structure.body(site.part_b).volume
+    per_area = np.array([np.asarray(w, float)[c:c + 2] for w in loads]) * (thickness / volume)
+    moved = None if previous is None else previous.realisation.section_moved
+    if moved is None:
+        return OwnWeight(per_area)
+    return OwnWeight(per_area, float(moved[0]), np.asarray(moved[1], float))
 
 
 def _frame(system: StaticSystem):

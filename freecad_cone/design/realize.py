@@ -133,6 +133,8 @@ class Realisation:
     #: 3D: the rectangle inscribed in the contact (corner, e1, e2, l1, l2), for the site's next
     #: realisations (its LPs took 1.4–3 s on each of the sphere's contacts, half of a joint's time)
     rectangle: tuple | None = None
+    #: 2D: the section part B gains from A (area, first moment: :func:`moved_section`)
+    section_moved: tuple | None = None
 
     def to_dict(self) -> dict:
         return {"site": self.site_index, "type": self.kind, "params": self.params,
@@ -482,6 +484,57 @@ class PlanarSite:
         return ContactFrames(self.p1, self.p2, self.prism_axis)
 
 
+def moved_section(pts, p1, p2, normal) -> tuple[np.ndarray, np.ndarray]:
+    """What part B gains from part A when the flat contact p1–p2 (normal ``normal`` from A into B)
+    becomes the profile through ``pts`` ((n, 3), or (L, n, 3) for L profiles; samples from one end
+    to the other): the section's signed area (mm²; negative where the profile bulges into B) and
+    its first moment ∫p dA (world, mm³), of the polygon the samples and the chord close."""
+    p = np.asarray(pts, float)
+    one = p.ndim == 2
+    p = p[None] if one else p
+    p1 = np.asarray(p1, float)
+    chord = np.asarray(p2, float) - p1
+    t_hat = chord / np.linalg.norm(chord)
+    rel = p - p1
+    t, h = rel @ t_hat, rel @ np.asarray(normal, float)
+    t1, h1 = np.roll(t, -1, axis=1), np.roll(h, -1, axis=1)
+    cross = t * h1 - t1 * h
+    # traversed from p2 to p1, the same section has the other orientation
+    sign = np.where(t[:, -1] >= t[:, 0], 1.0, -1.0)
+    area = 0.5 * sign * cross.sum(axis=1)
+    mt = sign * ((t + t1) * cross).sum(axis=1) / 6.0
+    mh = sign * ((h + h1) * cross).sum(axis=1) / 6.0
+    moment = area[:, None] * p1 + mt[:, None] * t_hat + mh[:, None] * np.asarray(normal, float)
+    return (area[0], moment[0]) if one else (area, moment)
+
+
+@dataclass
+class OwnWeight:
+    """A joint that alone holds its part B carries B's weight, which its own profile changes: B
+    gains (or loses) the section between the flat contact and the profile. ``per_area`` (k, 2):
+    for each of the joint's wrenches, the in-plane weight of B per mm² of its section (system
+    units: the load case's, e1 and e2 components); ``area0``/``moment0``: the section B already
+    has from this site in the masses the wrenches were computed with (:func:`moved_section` of
+    the previous iteration's joint; 0 at first)."""
+
+    per_area: np.ndarray
+    area0: float = 0.0
+    moment0: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def extra_load(self, area, moment, frame) -> np.ndarray:
+        """(L, k, 3): the planar wrench (system coordinates) of the weight L candidates' sections
+        (``area`` (L,), ``moment`` (L, 3)) add to B, for each of the k load cases."""
+        da = np.asarray(area, float) - self.area0
+        dm = np.asarray(moment, float) - self.moment0
+        e12 = np.asarray(frame.basis[:2], float).T
+        r = ((dm - np.outer(da, frame.ref)) / frame.scale) @ e12  # (L, 2): ∫(p − ref)/scale dA
+        f = np.asarray(self.per_area, float)  # (k, 2)
+        out = np.empty((len(da), len(f), 3))
+        out[:, :, :2] = da[:, None, None] * f[None]
+        out[:, :, 2] = r[:, :1] * f[None, :, 1] - r[:, 1:] * f[None, :, 0]
+        return out
+
+
 def planar_profile(ps: PlanarSite, tilt: float, kind: str, params) -> PlanarProfile:
     u = math.cos(tilt) * ps.normal + math.sin(tilt) * ps.tangent
     return ps.frames.profile(u, kind, params, ends="clamped")
@@ -501,12 +554,20 @@ def targets(site_cone: SiteCone, system: StaticSystem, wrenches=None) -> tuple[n
     ws = [w for w in (wrenches or []) if np.linalg.norm(w) > 1e-9]
     if not ws:
         return faces, np.zeros((0, faces.shape[1]))
-    ws = _unit_rows(np.array(ws))
-    # a small cone of directions around each wrench: the joint must carry it with a margin, or the
-    # denser sampling of the verification (and the parts' new centroids) tip it over
-    dim = ws.shape[1]
-    around = [w + s * WRENCH_MARGIN * e for w in ws for e in np.eye(dim) for s in (-1.0, 1.0)]
-    return faces, _unit_rows(np.vstack([ws, np.array(around)]))
+    return faces, wrench_targets(np.array(ws))
+
+
+def wrench_targets(ws: np.ndarray) -> np.ndarray:
+    """The unit wrenches (k, d), then a small cone of directions around each (2d per wrench): the
+    joint must carry it with a margin, or the denser sampling of the verification (and the parts'
+    new centroids) tip it over. ``ws`` (L, k, d): each candidate's own wrenches, (L, k(1 + 2d), d)."""
+    ws = np.asarray(ws, float)
+    unit = ws / np.linalg.norm(ws, axis=-1, keepdims=True)
+    dim = ws.shape[-1]
+    steps = (np.eye(dim)[:, None, :] * np.array([-1.0, 1.0])[None, :, None]).reshape(2 * dim, dim)
+    around = unit[..., None, :] + WRENCH_MARGIN * steps
+    around = around.reshape(*unit.shape[:-2], unit.shape[-2] * 2 * dim, dim)
+    return np.concatenate([unit, around / np.linalg.norm(around, axis=-1, keepdims=True)], axis=-2)
 
 
 class Objective:
@@ -531,10 +592,16 @@ class Objective:
     def __call__(self, rows) -> float:
         return float(self._weights @ self._distances.each(rows.T, self._targets))
 
-    def many(self, rows, lanes=None) -> list[float]:
+    def many(self, rows, lanes=None, wrenches=None) -> list[float]:
         """The objective of each candidate's rows (L, m, d) in one batch; ``lanes``: each
-        candidate's search, for the cone distances' warm start (:meth:`ConeDistances.each_many`)."""
-        each = self._distances.each_many(np.asarray(rows).transpose(0, 2, 1), self._targets, lanes)
+        candidate's search, for the cone distances' warm start (:meth:`ConeDistances.each_many`).
+        ``wrenches`` (L, k, d): each candidate's own wrench targets (:func:`wrench_targets`), in
+        place of the instance's."""
+        rows = np.asarray(rows)
+        tg = self._targets
+        if wrenches is not None:
+            tg = np.concatenate([np.broadcast_to(self.faces, (len(rows), *np.shape(self.faces))), wrenches], axis=1)
+        each = self._distances.each_many(rows.transpose(0, 2, 1), tg, lanes)
         return [float(self._weights @ d) for d in each]
 
 
@@ -543,7 +610,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
                    escalate_from: float | None = None, lone: bool = False, keep=None,
-                   keep_only: bool = False) -> Realisation:
+                   keep_only: bool = False, own_weight: OwnWeight | None = None) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
@@ -553,9 +620,15 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     ``keep`` = (kind, z): the site's joint of the previous iteration, kept without a search when,
     on this iteration's shapes, cones and wrenches, it is feasible and good enough (meets V̄, or
     carries every wrench), else a candidate the search must beat. ``keep_only``: keep it whenever
-    it is feasible (a joint the kinematic design took as it is: ``pipeline.FIX_MISSED_JOINTS``)."""
+    it is feasible (a joint the kinematic design took as it is: ``pipeline.FIX_MISSED_JOINTS``).
+    ``own_weight``: each candidate's wrenches carry, besides ``wrenches``, the weight its own
+    section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
+    w0 = np.array([np.asarray(w, float) for w in wrenches or []]).reshape(-1, 3)
+    carried = np.linalg.norm(w0, axis=1) > 1e-9  # the wrenches targets() keeps
+    if own_weight is not None and not carried.any():
+        own_weight = None
     span = float(np.linalg.norm(ps.p2 - ps.p1))
     fixed_tilt = None
     if fixed_u is not None:
@@ -615,8 +688,14 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         short = ps.boundary.shortfall(pts_all, np.concatenate(needs)).reshape(len(built), n)
         rows_all = planar_generalized_normals(pts_all, np.concatenate([b[3] for b in built]), system.basis,
                                               system.ref, system.scale).reshape(len(built), n, 3)
-        dists = objective.many(rows_all, None if lanes is None else [lanes[b[0]] for b in built])
-        for (i, prof, pts, nrm, ee, viol), sf, rows, dist in zip(built, short, rows_all, dists):
+        own = [None] * len(built)
+        tw = None
+        if own_weight is not None:
+            area, moment = moved_section(pts_all.reshape(len(built), n, 3), ps.p1, ps.p2, ps.normal)
+            own = (w0[None] - own_weight.extra_load(area, moment, system))[:, carried]
+            tw = wrench_targets(own)
+        dists = objective.many(rows_all, None if lanes is None else [lanes[b[0]] for b in built], tw)
+        for (i, prof, pts, nrm, ee, viol), sf, rows, dist, ow in zip(built, short, rows_all, dists, own):
             viol += float(np.sum(sf ** 2)) / span ** 2
             aim = viol
             if alpha_deg is not None:
@@ -627,7 +706,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                 viol += float(np.sum(np.maximum(sin_a - ne, 0.0) ** 2))
                 aim += float(np.sum(np.maximum(sin_aim - ne, 0.0) ** 2))
             score = dist + penalty * aim + SHARPNESS * _sharpness(nrm, ee, prof.frame.ey)
-            out[i] = (score, (prof, pts, nrm, rows, dist, viol))
+            out[i] = (score, (prof, pts, nrm, rows, dist, viol, wrenches if ow is None else list(ow)))
         return out
 
     def evaluate(kind, z, penalty=PENALTY):
@@ -644,7 +723,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         if found is None or found[3][5] > FEASIBLE_VIOLATION:
             return False
         return found[3][4] <= Z_WORTH_DISTANCE or (
-            loaded and _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from) <= GOOD_DISTANCE)
+            loaded and _worst_wrench_distance(found[3][3], found[3][6], escalate_from) <= GOOD_DISTANCE)
 
     def best_of_kinds(g, found=None):
         for kind in kinds:  # the simpler n-type first; a z-type only when it does better
@@ -665,7 +744,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         found = best_of_kinds(grid, found)
 
     def missed(found) -> float:  # its worst loaded wrench's distance from its cone
-        return _worst_wrench_distance(found[3][3], wr, wrenches, escalate_from)
+        return _worst_wrench_distance(found[3][3], found[3][6], escalate_from)
 
     if not settled and escalate_from is not None and found is not None and missed(found) > ESCALATE_DISTANCE:
         found = best_of_kinds(grid + 1, found)
@@ -678,13 +757,14 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         kind = found[1]
         found = _polish_feasible(found, lambda z, penalty: evaluate(kind, z, penalty),
                                  np.array([tilt_max] + [span] * (len(found[2]) - 1)))
-    v, kind, z, (prof, pts, nrm, rows, dist, viol) = found
+    v, kind, z, (prof, pts, nrm, rows, dist, viol, carried_wrenches) = found
     if fixed_tilt is not None:
         z = np.concatenate([[fixed_tilt], z[1:]])
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
     params["tilt_deg"] = math.degrees(float(z[0]))
     rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows,
-                     evals[0], wrench_miss=_worst_wrench_distance(rows, wr, wrenches, escalate_from or 0.0))
+                     evals[0], wrench_miss=_worst_wrench_distance(rows, carried_wrenches, escalate_from or 0.0),
+                     section_moved=moved_section(pts, ps.p1, ps.p2, ps.normal))
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     return rz
@@ -697,12 +777,12 @@ def extreme_normals(prof: PlanarProfile) -> np.ndarray:
     return (np.outer(-s_ext, prof.frame.ex) + prof.frame.ey) / np.sqrt(1.0 + s_ext ** 2)[:, None]
 
 
-def _worst_wrench_distance(rows, targets_, wrenches, least: float) -> float:
+def _worst_wrench_distance(rows, wrenches, least: float) -> float:
     """The largest distance to the cone of ``rows`` of a unit wrench whose norm is at least
-    ``least`` (the wrenches themselves, not the margin cones about them: the first rows of
-    :func:`targets`' wrenches)."""
-    norms = [n for n in (float(np.linalg.norm(w)) for w in (wrenches or [])) if n > 1e-9]
-    return max((nnls(rows.T, u)[1] for u, n in zip(targets_, norms) if n >= least), default=0.0)
+    ``least`` (the wrenches themselves, not the margin cones about them)."""
+    ws = [np.asarray(w, float) for w in (wrenches or [])]
+    return max((nnls(rows.T, w / n)[1] for w in ws for n in [float(np.linalg.norm(w))] if n > 1e-9 and n >= least),
+               default=0.0)
 
 
 def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):

@@ -250,7 +250,7 @@ def smallest_eigenpairs(A: sp.spmatrix, k: int, null: np.ndarray | None = None, 
 
 
 def mass_eigenpairs(A: sp.spmatrix, m: np.ndarray, k: int, null: np.ndarray, plain: Eigen, rtol: float = 1e-3,
-                    rounds: int = 3, per_round: int = 4) -> Eigen | None:
+                    rounds: int = 6, per_round: int = 4) -> Eigen | None:
     """The ``k`` smallest eigenpairs of D A D (D = M^-1/2, M = diag(``m``)) outside span(``null``), by LOBPCG
     preconditioned with the factor of A − σI that ``plain`` (A's own shift-invert) made.
 
@@ -260,7 +260,9 @@ def mass_eigenpairs(A: sp.spmatrix, m: np.ndarray, k: int, null: np.ndarray, pla
     eigenvector; the eigenvalue error is about its square): the plain residual ‖r‖ cannot go below
     ε‖D A D‖, which with stiff joints and small elements is 1e-4 λ1 and more.  LOBPCG runs in ``rounds`` of
     ``per_round`` iterations, restarted from its last block, until λ‖T r‖ ≤ ``rtol`` ‖x‖ for every pair;
-    None if it is not reached (the caller then factorises D A D itself)."""
+    None if it is not reached (the caller then factorises D A D itself). SciPy 1.17's LOBPCG got there on
+    a 3264-DOF beam in round 4 (rounds of 4 iterations; the pairs' tests 2e-3 after round 3), where
+    earlier SciPy took at most 3."""
     F = plain.factor
     n = A.shape[0]
     k = min(k, n - null.shape[1] - 1)

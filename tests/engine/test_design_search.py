@@ -82,7 +82,8 @@ def test_a_joints_grid_in_one_batch_and_its_starts_in_lockstep_give_the_joints_o
     batched = [realize.realise_planar(*a, **kw) for a, kw in copy.deepcopy(calls)]
     sizes = []
 
-    def alone(self, rows, lanes=None):
+    def alone(self, rows, lanes=None, wrenches=None):
+        assert wrenches is None  # iteration 1: no joint's own weight
         sizes.append(len(rows))
         return [float(self(r)) for r in rows]
 
