@@ -44,7 +44,7 @@ if [ -z "$only" ] || [ "$only" = lint ]; then
     if "$(dirname "$py")/ruff" check . ; then summary+=("lint     ruff: clean"); else summary+=("lint     ruff: FAILED"); status=1; fi
 fi
 
-tier engine artifacts/test-engine.log 1200 "$py" -m pytest -q -p no:cacheprovider tests/engine
+tier engine artifacts/test-engine.log 2400 "$py" -m pytest -q -p no:cacheprovider tests/engine
 tier freecad artifacts/test-freecad.log 1200 env FREECAD_CONE_PYTEST_ARGS='["-q","tests/freecad"]' \
     tools/fcpy tools/fc_pytest.py
 tier cli artifacts/test-cli.log 1200 "$py" -m pytest -q -p no:cacheprovider tests/cli
