@@ -354,18 +354,23 @@ def write_cone_joints(doc, assembly_obj, result) -> dict:
                 _fill_feature(feat, plan)
                 if feat not in group.Group:
                     group.addObject(feat)
-                if plan.part != feat:
+                plan.new = feat
+                out["parts"][plan.name] = feat.Name
+            # before the originals leave: the assembly's removeObject takes the objects that link
+            # to the part along (a GroundedJoint still on it would leave the assembly, its links
+            # then "out of the allowed scope")
+            _repoint_grounded(asm, plans, out)
+            for plan in plans:
+                current = plan.part
+                if plan.part != plan.new:
                     for c in _containers(plan.part, asm):
                         if c != asm:
                             c.removeObject(plan.part)
                     if plan.part in asm.Group:
                         asm.removeObject(plan.part)
                     _hide(plan.part)
-                plan.new = feat
-                out["parts"][plan.name] = feat.Name
             for m in moves:
                 _repoint(asm, m, out)
-            _repoint_grounded(asm, plans, out)
     except ModelError:
         raise
     except Exception as e:

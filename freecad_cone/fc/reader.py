@@ -79,11 +79,16 @@ def _is_link_group(obj) -> bool:
 
 
 def movable_parts(assembly) -> list[tuple[object, App.Placement, str]]:
-    """(object, parent placement in assembly coordinates, source kind) for each rigid part."""
+    """(object, parent placement in assembly coordinates, source kind) for each rigid part, once
+    (FreeCAD lists a folder's members in the enclosing assembly's Group too)."""
     out: list[tuple[object, App.Placement, str]] = []
+    seen: set[str] = set()
 
     def visit(obj, parent_plc):
         tid = obj.TypeId
+        if obj.Name in seen:
+            return
+        seen.add(obj.Name)
         if tid in _SKIP_TYPES or obj.isDerivedFrom("App::DocumentObjectGroup") and tid != "App::DocumentObjectGroup":
             return
         if tid == "App::DocumentObjectGroup":

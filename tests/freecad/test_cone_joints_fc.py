@@ -11,7 +11,7 @@ from freecad_cone.design.profiles import PlanarProfile
 from freecad_cone.errors import ModelError
 from freecad_cone.fc import build, cone_joints
 from freecad_cone.fc.convert import pose_of
-from freecad_cone.fc.reader import grounded_joint_objects, joint_objects, read_assembly
+from freecad_cone.fc.reader import grounded_joint_objects, joint_objects, movable_parts, read_assembly
 from freecad_cone.fc.solving import freecad_solve
 from freecad_cone.motion.shapes import shape_from_brep, transformed
 
@@ -143,6 +143,13 @@ def test_write_cone_joints(doc):
     assert set(model.parts) == {a_new.Name, b_new.Name}
     assert model.grounded == [a_new.Name]
     assert grounded_joint_objects(asm)[0].ObjectToGround == a_new
+    # every joint stays in the assembly's coordinate system: the GroundedJoint had left it with the
+    # original part (removeObject takes what links to it along), and each recompute then warned that
+    # its link went "out of the allowed scope"
+    for j in joint_objects(asm) + grounded_joint_objects(asm):
+        assert j.getParentGeoFeatureGroup() == asm, j.Name
+    # the new parts are in the ConeJoints folder, which FreeCAD's assembly lists too: read once
+    assert [o.Name for o, _, _ in movable_parts(asm)] == [a_new.Name, b_new.Name]
 
     # "Side" is re-pointed; "Contact"'s faces are gone: reported, attached with detached connectors.
     # Both keep their connectors where they were.
