@@ -314,28 +314,27 @@ def cmd_design(args, out) -> int:
         min_radius=args.min_radius, key=(_names(args.key, model, "--key") or [None])[0],
         mortise_tenon=args.mortise_tenon, progress=_progress_lines(args.err) if args.progress else None)
     d = result.to_dict()
-    if args.step_dir:
-        from .design.solids import write_step
-        from .motion import shapes as S
-
-        shapes = {}
-        for p in model.parts.values():
-            shape = result.parts.get(p.name)
-            if shape is None:
-                shape = S.transformed(S.shape_from_brep(p.brep), p.placement)
-            shapes[p.label or p.name] = shape
-        d["step_files"] = {k: str(v) for k, v in write_step(shapes, args.step_dir).items()}
-    if args.out:
+    if args.out or args.step_dir:
         from .fc.cone_joints import write_cone_joints
-        from .fc.document import save_as
 
         d["document"] = write_cone_joints(doc, doc.getObject(model.name), result)
+    if args.step_dir:  # the designed document's parts, as export-step writes them
+        from .fc.cone_joints import export_step
+
+        os.makedirs(args.step_dir, exist_ok=True)
+        d["step"] = export_step(doc, args.step_dir, model.name)
+        d["step_files"] = {label: f["path"] for label, f in d["step"]["files"].items()}
+    if args.out:
+        from .fc.document import save_as
+
         save_as(doc, args.out)
         d["saved"] = args.out
     if args.json:
         out.write(json.dumps(d, indent=1, default=_json_default) + "\n")
     else:
         out.write(result.summary() + "\n")
+        if args.step_dir:
+            out.write(format_export(d["step"]) + "\n")
         if args.out:
             out.write(f"saved {args.out}\n")
     return 0
@@ -496,7 +495,8 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--out", metavar="OUT.FCStd",
                     help="save the document with the ConeJoints group here (a name ending in .FCStd, in an "
                          "existing folder)")
-    ds.add_argument("--step-dir", metavar="DIR", help="write one STEP file per part here (created if missing)")
+    ds.add_argument("--step-dir", metavar="DIR", help="write the designed parts here as export-step does (one STEP "
+                    "file per part, in its own coordinates, named by label, and assembly.step; created if missing)")
     ds.add_argument("--progress", action="store_true", help="print each step of the design to stderr as it goes")
     ds.add_argument("--json", action="store_true",
                     help="print the result as JSON (verdicts before/after, joints, energy history, files)")

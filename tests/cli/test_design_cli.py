@@ -41,14 +41,22 @@ def test_design_json_and_step(leaning, tmp_path):
         assert abs(sum(x * x for x in j["u"]) - 1.0) < 1e-9
     for key in ("energy_history", "time_s", "disassembly_after"):
         assert key in d
-    assert sorted(os.listdir(step)) == ["c0.step", "c1.step", "c2.step"]
-    from freecad_cone.design.solids import is_valid, read_step, volume
+    # the designed document's parts, written as export-step writes them: part-local files named by
+    # label, assembly.step, each read back and checked, the joined pairs checked not to overlap
+    files = d["step_files"]
+    assert set(files) == {"c0 (cone)", "c1 (cone)", "c2 (cone)"}
+    assert sorted(os.listdir(step)) == sorted([os.path.basename(f) for f in files.values()] + ["assembly.step"])
+    assert len(d["step"]["pairs"]) == 2 and all(p["overlap_volume"] < 1e-6 for p in d["step"]["pairs"])
+    from freecad_cone.design.solids import TopAbs_SOLID, is_valid, read_step, sub_shapes, volume
 
-    shapes = [read_step(step / f) for f in sorted(os.listdir(step))]
+    shapes = [read_step(f) for f in files.values()]
     assert all(is_valid(s) for s in shapes)
     vols = [volume(s) for s in shapes]
     assert abs(sum(vols) - 3 * 500.0) <= 1e-6 * 1500.0  # three 10 x 5 x 10 boxes: material only moved
     assert max(abs(v - 500.0) for v in vols) > 1.0  # ... between the parts, by the joints
+    whole = read_step(step / "assembly.step")
+    assert len(sub_shapes(whole, TopAbs_SOLID)) == 3 and abs(volume(whole) - sum(vols)) <= 1e-6 * 1500.0
+    assert d["document"]["parts"] and "saved" not in d  # written into the document, which is not saved
 
 
 def test_design_bad_alpha_is_one_line(leaning):
