@@ -194,14 +194,17 @@ def _interval(lo, hi, lo_open: bool, hi_open: bool) -> str:
     return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
 
 
-def _number(what: str, lo=None, hi=None, lo_open=False, hi_open=False, integer=False, none_words=()):
+def _number(what: str, lo=None, hi=None, lo_open=False, hi_open=False, integer=False, none_words=(),
+            unitless=False):
     """An argparse type: a finite number (a whole one if ``integer``) in the given range, or None
-    for one of ``none_words``. Bad values raise ArgumentTypeError, which argparse prints as
-    "argument --OPTION: MESSAGE" (any other exception would become its generic "invalid ... value")."""
+    for one of ``none_words``. ``what`` is the unit ("a number of mm"), or with ``unitless`` the
+    quantity itself ("a non-negative friction coefficient"). Bad values raise ArgumentTypeError,
+    which argparse prints as "argument --OPTION: MESSAGE" (any other exception would become its
+    generic "invalid ... value")."""
     kind = "a whole number" if integer else "a number"
     rng = _interval(lo, hi, lo_open, hi_open) if lo is not None else ""
     if lo == 0 and not lo_open and hi is None:
-        allowed = f"a non-negative {kind[2:]} of {what}"
+        allowed = f"a non-negative {what}" if unitless else f"a non-negative {kind[2:]} of {what}"
     elif hi is not None:
         allowed = f"{kind} of {what} in {rng}"
     else:
@@ -234,6 +237,7 @@ _lateral = _number("degrees", 0, 90, lo_open=True, hi_open=True)
 _iterations = _number("iterations", 1, integer=True)
 _min_radius = _number("mm", 0)
 _clearance = _number("mm", 0)
+_friction = _number("friction coefficient", 0, unitless=True)
 
 
 def _existing_ancestor(full: str) -> str:
@@ -456,11 +460,16 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("stability", help="contacts, equilibrium, assemblability, tilt and interlocking (MOCCA)")
     st.add_argument("file", metavar="FILE.FCStd")
     st.add_argument("--assembly", metavar="NAME")
-    st.add_argument("--alpha", type=float, default=5.0, metavar="DEG", help="required disassembly cone half-angle")
-    st.add_argument("--sequence", metavar="A,B,C", help="assembly order (default: the parts' order)")
+    st.add_argument("--alpha", type=_alpha, default=5.0, metavar="DEG",
+                    help="disassembly cone half-angle each part must have, in (0, 90) degrees (default 5; "
+                         "'none': removable along some direction)")
+    st.add_argument("--sequence", metavar="A,B,C",
+                    help="assembly order (default: the parts' order); parts left out go in after the listed "
+                         "ones, grounded ones before them")
     st.add_argument("--tilt", action="store_true", help="smallest tilt (over azimuths) that breaks equilibrium")
     st.add_argument("--tilt-axis", metavar="X,Y,Z", help="tilt about this axis only")
-    st.add_argument("--friction", type=float, metavar="MU", help="Coulomb friction coefficient (default none)")
+    st.add_argument("--friction", type=_friction, metavar="MU",
+                    help="Coulomb friction coefficient, >= 0 (default none)")
     st.add_argument("--key", metavar="PART", help="test single-key interlocking with this key part")
     st.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium?")
     st.add_argument("--planar", choices=tuple(_PLANAR), default="auto",
@@ -480,7 +489,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="n: one bump; z: a bump and a hollow (in 3D a ridge and a valley); auto: n, "
                          "then z where n does not hold (2D; in 3D auto is n)")
     ds.add_argument("--sequence", metavar="A,B,C",
-                    help="assembly order (default: grounded parts, then the parts' order)")
+                    help="assembly order (default: grounded parts, then the parts' order); parts left out go "
+                         "in after the listed ones (before the --key), grounded ones before them")
     ds.add_argument("--lateral", type=_lateral, metavar="DEG",
                     help="also stand when tilted by DEG in any direction, in (0, 90) degrees")
     ds.add_argument("--support-free", action="store_true", help="every stage of the sequence in equilibrium")

@@ -35,7 +35,15 @@ from ..motion import shapes as S
 from ..motion.analysis import assemblability, interlocking_held, is_interlocking, support_free_stages
 from ..motion.cones import SAMPLES_2D, SAMPLES_3D
 from ..motion.equilibrium import StaticSystem
-from ..motion.structure import DEFAULT_DENSITY, Body, Structure, from_shapes, parse_density, prism_axis_of_shapes
+from ..motion.structure import (
+    DEFAULT_DENSITY,
+    Body,
+    Structure,
+    complete_sequence,
+    from_shapes,
+    parse_density,
+    prism_axis_of_shapes,
+)
 from ..occ import is_occ_error
 from .boundary import PlanarRegion, SurfaceSide, cap_loops, section_loops, surface_boundary, surface_triangles
 from .joint_cone import planar_exact_cone
@@ -247,7 +255,8 @@ def _interlocking_sequence(structure: Structure, order: list[str], key: str) -> 
         seq.append(start)
         for _, child in nx.bfs_edges(g, start, sort_neighbors=lambda ns: sorted(ns, key=rank.__getitem__)):
             seq.append(child)
-    return seq + [key]
+    fixed = set(structure.grounded)  # in place first, however the contacts reach them
+    return [n for n in seq if n in fixed] + [n for n in seq if n not in fixed] + [key]
 
 
 def _held(structure: Structure, key: str | None) -> list[str]:
@@ -404,22 +413,23 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         raise ModelError("no part is grounded: under gravity nothing can stand. Ground the part the "
                          "assembly stands on (Assembly workbench: Toggle grounded), or design for "
                          "single-key interlocking (key)")
-    # OCC's adaptive volumes and centroids throughout (FreeCAD's Shape.Volume uses the default rule,
-    # off on B-spline faces: motion.shapes.GPROP_EPS)
-    structure = from_shapes(named, grounded, dens, workers=workers, heartbeat=beat, heartbeat_s=HEARTBEAT_S)
-    original = dict(named)
     names = [n for n, _ in named]
-    seq = list(sequence) if sequence is not None else [n for n in names if n in set(grounded)] + \
-        [n for n in names if n not in set(grounded)]
+    listed = list(sequence or ())
+    seq = complete_sequence(names, grounded, listed)  # checked before the parts' contacts are found
     if key is not None:
         if key not in names:
             raise ModelError(f"key '{key}' is not a part of the assembly")
         if key in set(grounded):
             raise ModelError(f"key '{key}' is grounded: the key must be a part that goes in last")
-        if sequence is None:
-            seq = _interlocking_sequence(structure, [n for n in seq if n != key], key)
-        elif seq[-1] != key:
+        if key in listed and listed[-1] != key:
             raise ModelError(f"the key '{key}' must come last in the sequence")
+        seq = [n for n in seq if n != key] + [key]  # parts the sequence leaves out go before the key
+    # OCC's adaptive volumes and centroids throughout (FreeCAD's Shape.Volume uses the default rule,
+    # off on B-spline faces: motion.shapes.GPROP_EPS)
+    structure = from_shapes(named, grounded, dens, workers=workers, heartbeat=beat, heartbeat_s=HEARTBEAT_S)
+    original = dict(named)
+    if key is not None and not sequence:
+        seq = _interlocking_sequence(structure, [n for n in seq if n != key], key)
     structure = structure.reordered(seq)
     seq = structure.names
     g = np.asarray(gravity, float) / np.linalg.norm(gravity)

@@ -88,12 +88,27 @@ class Structure:
         return replace(self, bodies=bodies)
 
     def reordered(self, sequence: Sequence[str]) -> Structure:
-        missing = [n for n in sequence if n not in self.names]
-        if missing:
-            raise ModelError(f"sequence names parts that are not in the assembly: {', '.join(missing)}")
-        rest = [n for n in self.names if n not in sequence]
-        order = {n: k for k, n in enumerate(list(sequence) + rest)}
+        """The bodies in the order of :func:`complete_sequence` (``sequence`` checked and completed)."""
+        order = {n: k for k, n in enumerate(complete_sequence(self.names, self.grounded, sequence))}
         return replace(self, bodies=sorted(self.bodies, key=lambda b: order[b.name]))
+
+
+def complete_sequence(names: Sequence[str], grounded: Iterable[str], sequence: Sequence[str]) -> list[str]:
+    """An assembly sequence over all of ``names`` from a user's partial one: unlisted grounded parts
+    first (they are in place before anything goes in), then ``sequence``, then the unlisted free
+    parts in assembly order. A part named twice or a name not in the assembly is a
+    :class:`ModelError` naming it. A grounded part may be listed after free ones (to ask whether
+    the assembly goes together upside down, say)."""
+    seq, known, fixed = list(sequence), set(names), set(grounded)
+    missing = [n for n in seq if n not in known]
+    if missing:
+        raise ModelError(f"sequence names parts that are not in the assembly: {', '.join(missing)}")
+    twice = [n for k, n in enumerate(seq) if n in seq[:k]]
+    if twice:
+        raise ModelError(f"sequence names {', '.join(dict.fromkeys(twice))} more than once")
+    listed = set(seq)
+    return [n for n in names if n in fixed and n not in listed] + seq + \
+        [n for n in names if n not in fixed and n not in listed]
 
 
 def parse_density(value) -> float | None:

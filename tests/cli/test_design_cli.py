@@ -108,6 +108,14 @@ def test_design_bad_number_is_rejected_before_designing(leaning, tmp_path, optio
     assert line.endswith("(see 'freecad-cone design --help')")
 
 
+@pytest.mark.parametrize("sequence, message", [
+    ("c1,c2,c1", "sequence names c1 more than once"),
+    ("c1,nosuchpart", "--sequence: 'nosuchpart' is not a part of assembly"),
+])
+def test_design_bad_sequence_is_rejected_before_designing(leaning, tmp_path, sequence, message):
+    _rejected(leaning, tmp_path, ["--sequence", sequence], message)
+
+
 @pytest.mark.parametrize("case, message", [
     ("out_is_folder", "is a folder"),
     ("out_missing_parent", "does not exist"),
@@ -219,6 +227,25 @@ def test_stability_judges_a_planar_key_design_as_design_does(leaning, tmp_path):
     # a tilt sweep leaves the plane: auto stays 3D and says why
     swept = json.loads(_stability(out, "--tilt", "--json"))
     assert swept["analysis"] == "3D" and "tilt sweep" in swept["planar_note"]
+
+
+def test_stability_partial_sequence_keeps_the_grounded_part_first(leaning):
+    d = json.loads(_stability(leaning, "--sequence", "c2", "--json"))
+    assert d["sequence"] == ["c0", "c2", "c1"]
+    assert d["parts"]["c2"]["disassembly_cone_deg"] == pytest.approx(180.0)  # nothing placed touches it
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--friction", "-0.1", "argument --friction: must be a non-negative friction coefficient, got -0.1"),
+    ("--friction", "nan", "argument --friction: must be a non-negative friction coefficient, got nan"),
+    ("--friction", "lots", "argument --friction: 'lots' is not a number: give a non-negative friction coefficient"),
+    ("--alpha", "90", "argument --alpha: must be a number of degrees in (0, 90), or 'none', got 90"),
+])
+def test_stability_bad_number_is_one_line(leaning, option, value, message):
+    r = subprocess.run([BIN, "stability", str(leaning), option, value], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], r.stderr
 
 
 def test_stability_planar_yes_on_a_plain_stack_is_one_line(leaning):

@@ -258,6 +258,20 @@ def test_an_assembly_with_no_grounded_part_is_refused_unless_designed_for_a_key(
         design_assembly(shapes=shapes, grounded=[])
 
 
+def test_a_bad_sequence_is_refused_before_the_contacts_are_found(monkeypatch):
+    from freecad_cone.design import pipeline
+    from freecad_cone.errors import ModelError
+
+    shapes = prisms_from_polygons(DS.stack(3), 5.0)
+    monkeypatch.setattr(pipeline, "from_shapes", lambda *a, **k: pytest.fail("contacts searched"))
+    with pytest.raises(ModelError, match="more than once"):
+        design_assembly(shapes=shapes, grounded=["base"], sequence=["s1", "s1"])
+    with pytest.raises(ModelError, match="not in the assembly: x"):
+        design_assembly(shapes=shapes, grounded=["base"], sequence=["x"])
+    with pytest.raises(ModelError, match="key 's1' must come last"):
+        design_assembly(shapes=shapes, grounded=["base"], sequence=["s1", "s2"], key="s1")
+
+
 @pytest.fixture(scope="module")
 def towers():
     """MOCCA Fig. 19's three leans, one block per course (6 blocks on a grounded base)."""

@@ -53,6 +53,23 @@ def test_sequence_sets_the_disassembly_cones():
         analyse_stability(asm, sequence=["x"])
 
 
+def test_a_partial_sequence_puts_unlisted_grounded_parts_first_and_a_repeated_part_is_refused():
+    from freecad_cone.motion.structure import complete_sequence
+
+    names, grounded = ["a", "slab", "b", "c"], ["slab"]
+    assert complete_sequence(names, grounded, ["b"]) == ["slab", "b", "a", "c"]
+    assert complete_sequence(names, grounded, []) == ["slab", "a", "b", "c"]
+    assert complete_sequence(names, grounded, ["slab", "c", "a", "b"]) == ["slab", "c", "a", "b"]
+    with pytest.raises(ModelError, match="names b more than once"):
+        complete_sequence(names, grounded, ["b", "a", "b"])
+    assert complete_sequence(names, grounded, ["a", "slab"]) == ["a", "slab", "b", "c"]  # as listed
+    # on the stack: b alone listed, the grounded slab still first (it went last, taking b's floor)
+    r = analyse_stability(stack_assembly(), sequence=["b"])
+    assert r.sequence == ["slab", "b", "a"]
+    assert r.parts["b"].disassembly_cone_deg == pytest.approx(180.0)  # b touches only a, not yet placed
+    assert r.parts["a"].disassembly_cone_deg == pytest.approx(0.0, abs=1e-6)  # held between slab and b
+
+
 def test_assemblability_against_alpha():
     a, b = sm.cone_joint(slope_deg=50.0)
     cone = from_shapes([("base", a), ("top", b)], grounded=["base"])
