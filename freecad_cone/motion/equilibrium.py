@@ -73,6 +73,8 @@ class StaticSystem:
         self.structure = structure
         self.eps = eps
         self.planar = planar
+        if friction is not None and not (np.isfinite(friction) and friction >= 0):
+            raise ModelError(f"friction coefficient must be a non-negative number, got {friction}")
         self.friction = friction or None
         self.eq_tol = eq_tol
         self.ref = structure.reference_point()

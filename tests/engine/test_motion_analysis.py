@@ -70,6 +70,12 @@ def test_a_partial_sequence_puts_unlisted_grounded_parts_first_and_a_repeated_pa
     assert r.parts["a"].disassembly_cone_deg == pytest.approx(0.0, abs=1e-6)  # held between slab and b
 
 
+@pytest.mark.parametrize("mu", [-0.1, math.nan, math.inf])
+def test_a_bad_friction_coefficient_is_refused(mu):
+    with pytest.raises(ModelError, match="friction coefficient must be a non-negative number"):
+        analyse_stability(stack_assembly(), friction=mu)
+
+
 def test_assemblability_against_alpha():
     a, b = sm.cone_joint(slope_deg=50.0)
     cone = from_shapes([("base", a), ("top", b)], grounded=["base"])
