@@ -162,6 +162,7 @@ _PLANAR = {"auto": "auto", "yes": True, "no": False}  # --planar: analyse_stabil
 
 def cmd_stability(args, out) -> int:
     from .motion import analyse_stability
+    from .motion.analysis import PlanarUnavailable
 
     _, model = _load(args.file, args.assembly, with_brep=True)
     key = _names(args.key, model, "--key")
@@ -172,14 +173,8 @@ def cmd_stability(args, out) -> int:
             tilt_axis=_floats(args.tilt_axis, 3, "--tilt-axis") if args.tilt_axis else None,
             friction=args.friction, key=key[0] if key else None, support_free=args.support_free, planar=planar,
         )
-    except ModelError as e:
-        msg = str(e)
-        if planar is True and msg.startswith("planar analysis"):  # the engine's "planar analysis needs/can ..."
-            if msg.startswith("planar analysis needs parts"):  # no Structure.prism_axis
-                msg = ("the parts have no common prism axis (planar analysis needs prisms along one axis and "
-                       "contacts whose normals span their plane)")
-            raise ModelError(f"--planar yes: {msg}; use --planar auto or no") from None
-        raise
+    except PlanarUnavailable as e:
+        raise ModelError(f"--planar yes: {e.reason}; use --planar auto or no") from None
     if args.json:
         out.write(json.dumps(result.to_dict(), indent=1, default=_json_default) + "\n")
     else:

@@ -141,21 +141,15 @@ def _axis_text(axis) -> str:
     return ", ".join(f"{round(float(x), 4) + 0.0:g}" for x in axis)
 
 
-def _planar_note(structure: Structure, gravity, sweep: bool, tilt_axis, requested) -> str | None:
-    """Why a 3D analysis of parts that are prisms along one axis (None if they are not): reporting only,
-    the choice itself is :func:`_planar_possible`'s."""
+def _planar_note(structure: Structure, blocker: str | None, requested) -> str | None:
+    """Why a 3D analysis of parts that are prisms along one axis (None if they are not)."""
     axis = structure.prism_axis
     if axis is None:
         return None
     where = f"the parts are prisms along {_axis_text(axis)}"
     if requested is False:
         return f"as asked; {where}, so each is also free to slide along it"
-    g = np.asarray(gravity, float) / np.linalg.norm(gravity)
-    if abs(g @ axis) > 1e-9:
-        return f"{where}, but gravity is not in their plane"
-    if sweep:
-        return f"{where}, but the tilt sweep tilts out of their plane; tilt about the prism axis to stay planar"
-    return f"{where}, but the tilt axis is not the prism axis"
+    return f"{where}, but {blocker}"
 
 
 def _cone_result(cone: CircularCone, alpha_deg: float | None) -> tuple[float, bool, list | None]:
@@ -217,15 +211,29 @@ def support_free_stages(structure: Structure, sequence: Sequence[str], gravity, 
     return failing
 
 
-def _planar_possible(structure: Structure, gravity, sweep: bool, tilt_axis) -> bool:
-    """Prisms along one axis, gravity in their plane, and no tilt out of it."""
+class PlanarUnavailable(ModelError):
+    """A planar analysis was asked for where it does not apply; ``reason`` says why."""
+
+    def __init__(self, reason: str):
+        super().__init__(f"no planar analysis: {reason}")
+        self.reason = reason
+
+
+def _planar_blocker(structure: Structure, gravity, sweep: bool, tilt_axis) -> str | None:
+    """Why the planar analysis cannot be used, or None: the parts are prisms along one axis, gravity
+    is in their plane and nothing tilts out of it (``sweep``: a tilt sweep over every azimuth)."""
     axis = structure.prism_axis
-    if axis is None or sweep:
-        return False
+    if axis is None:
+        return ("the parts have no common prism axis (a planar analysis needs prisms along one axis and "
+                "contacts whose normals span their plane)")
     g = np.asarray(gravity, float) / np.linalg.norm(gravity)
     if abs(g @ axis) > 1e-9:
-        return False
-    return tilt_axis is None or abs(abs(np.asarray(tilt_axis, float) @ axis) - np.linalg.norm(tilt_axis)) < 1e-9
+        return "gravity is not in their plane"
+    if sweep:
+        return "the tilt sweep tilts out of their plane; tilt about the prism axis to stay planar"
+    if tilt_axis is not None and abs(abs(np.asarray(tilt_axis, float) @ axis) - np.linalg.norm(tilt_axis)) > 1e-9:
+        return "the tilt axis is not the prism axis"
+    return None
 
 
 def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = DEFAULT_ALPHA_DEG,
@@ -257,9 +265,11 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
     structure = structure.reordered(seq)
     seq = structure.names
     requested = planar if planar == "auto" else bool(planar)
-    if planar == "auto":
-        planar = _planar_possible(structure, gravity, tilt and tilt_axis is None, tilt_axis)
-    planar = bool(planar)
+    # asked for planar, a sweep is about the prism axis only: it tilts out of the plane in "auto" only
+    blocker = _planar_blocker(structure, gravity, tilt and tilt_axis is None and requested == "auto", tilt_axis)
+    if requested is True and blocker:
+        raise PlanarUnavailable(blocker)
+    planar = blocker is None if requested == "auto" else requested
     opts = {"friction_directions": friction_directions, "samples_2d": samples_2d, "eq_tol": eq_tol, "eps": solver_eps}
     system = StaticSystem(structure, planar=planar, friction=friction, **opts)
     w = system.gravity_vector(gravity)
@@ -279,8 +289,7 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
         tolerance=structure.tolerance,
         prism_axis=None if structure.prism_axis is None else [float(x) for x in structure.prism_axis],
         planar_requested=requested,
-        planar_note=None if planar else _planar_note(structure, gravity, tilt and tilt_axis is None, tilt_axis,
-                                                     requested))
+        planar_note=None if planar else _planar_note(structure, blocker, requested))
     if tilt or tilt_axis is not None:
         tr = tilt_analysis(system, gravity, axis=tilt_axis, n_azimuths=n_azimuths, tol_deg=tilt_tol_deg)
         result.tilt_angle_deg = tr.angle_deg

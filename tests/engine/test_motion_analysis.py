@@ -143,8 +143,16 @@ def test_planar_auto():
     assert analyse_stability(st, planar="auto").planar is True
     assert analyse_stability(st, planar="auto", tilt=True).planar is False  # the sweep tilts out of plane
     assert analyse_stability(st, planar="auto", tilt_axis=(0, 1, 0)).planar is True
-    with pytest.raises(ModelError, match="prism axis"):
+    with pytest.raises(ModelError, match="no planar analysis: the tilt axis is not the prism axis"):
         analyse_stability(st, planar=True, tilt_axis=(1, 0, 0))
+    with pytest.raises(ModelError, match="no planar analysis: gravity is not in their plane"):
+        analyse_stability(st, planar=True, gravity=(0, -1, -1))
+    swept = analyse_stability(st, planar=True, tilt=True)  # asked for: the sweep is about the prism axis
+    assert swept.planar is True and abs(abs(swept.tilt_axis[1]) - 1) < 1e-9
+    assert swept.tilt_angle_deg == pytest.approx(analyse_stability(st, planar="auto", tilt_axis=(0, 1, 0))
+                                                 .tilt_angle_deg)
+    note = analyse_stability(st, planar="auto", gravity=(0, -1, -1)).planar_note
+    assert note == "the parts are prisms along 0, 1, 0, but gravity is not in their plane"
 
 
 def test_planar_auto_keeps_a_3d_assembly_whose_contact_normals_share_a_plane_in_3d():
