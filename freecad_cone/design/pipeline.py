@@ -42,7 +42,6 @@ from ..motion.structure import (
     complete_sequence,
     from_shapes,
     parse_density,
-    prism_axis_of_shapes,
 )
 from ..occ import is_occ_error
 from .boundary import PlanarRegion, SurfaceSide, cap_loops, section_loops, surface_boundary, surface_triangles
@@ -426,17 +425,15 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         seq = [n for n in seq if n != key] + [key]  # parts the sequence leaves out go before the key
     # OCC's adaptive volumes and centroids throughout (FreeCAD's Shape.Volume uses the default rule,
     # off on B-spline faces: motion.shapes.GPROP_EPS)
-    structure = from_shapes(named, grounded, dens, workers=workers, heartbeat=beat, heartbeat_s=HEARTBEAT_S)
+    g = np.asarray(gravity, float) / np.linalg.norm(gravity)
+    structure = from_shapes(named, grounded, dens, workers=workers, heartbeat=beat, heartbeat_s=HEARTBEAT_S,
+                            gravity=g)
     original = dict(named)
     if key is not None and not sequence:
         seq = _interlocking_sequence(structure, [n for n in seq if n != key], key)
     structure = structure.reordered(seq)
     seq = structure.names
-    g = np.asarray(gravity, float) / np.linalg.norm(gravity)
-    axis = structure.prism_axis  # from the contacts, for prisms of one thickness (from_shapes)
-    if axis is None:
-        axis = prism_axis_of_shapes(named, g)
-    structure = replace(structure, prism_axis=axis)
+    axis = structure.prism_axis  # from the contacts or for a stack the shapes: prisms of one thickness
     planar = axis is not None and abs(g @ axis) < 1e-9
     if not structure.contacts:
         raise ModelError("the parts do not touch: no contact to turn into a joint")

@@ -256,7 +256,7 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
     """
     t0 = time.perf_counter()
     if isinstance(assembly, Assembly):
-        structure = from_assembly(assembly, density=density, tol=tol, samples=samples)
+        structure = from_assembly(assembly, density=density, tol=tol, samples=samples, gravity=gravity)
     elif isinstance(assembly, Structure):
         structure = assembly
     else:

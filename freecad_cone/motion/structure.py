@@ -213,10 +213,14 @@ def from_polygons(polygons: Mapping[str, Sequence] | Sequence[tuple[str, Sequenc
 def from_shapes(shapes: Sequence[tuple[str, object]], grounded: Iterable[str] = (),
                 density: float | Mapping[str, float] = DEFAULT_DENSITY, tol: float | None = None,
                 rel_tol: float = REL_TOL, samples: int = SAMPLES_3D, workers: int = 1, heartbeat=None,
-                heartbeat_s: float = 0.25, prism_axis=None) -> Structure:
+                heartbeat_s: float = 0.25, prism_axis=None, gravity=None) -> Structure:
     """OCP shapes (TopoDS_Shape, or anything with ``.wrapped``) in world coordinates; ``workers``,
     ``heartbeat``, ``prism_axis`` (the parts are known to be prisms along it: a sampling hint):
-    as :func:`~freecad_cone.motion.contacts.find_contacts`."""
+    as :func:`~freecad_cone.motion.contacts.find_contacts`.
+
+    The structure's prism axis comes from the contacts' normals; where they do not fix it (a
+    stack: all parallel) and ``gravity`` is given, from the shapes (:func:`prism_axis_of_shapes`),
+    so that stability and design judge a stack of equal slabs alike."""
     shapes = [(n, getattr(s, "wrapped", s)) for n, s in shapes]
     rep = find_contacts(shapes, tol=tol, rel_tol=rel_tol, samples=samples, workers=workers, heartbeat=heartbeat,
                         heartbeat_s=heartbeat_s, prism_axis=prism_axis)
@@ -229,12 +233,15 @@ def from_shapes(shapes: Sequence[tuple[str, object]], grounded: Iterable[str] = 
     axis = prism_axis_of(rep.contacts)
     if axis is not None and not is_prism_assembly(shapes, axis):
         axis = None  # the contacts' normals share a plane, but the parts are no prisms of one thickness
+    if axis is None and gravity is not None:
+        axis = prism_axis_of_shapes(shapes, np.asarray(gravity, float) / np.linalg.norm(gravity))
     return Structure(bodies, rep.contacts, rep.skipped, rep.tolerance, rep.length_scale, axis)
 
 
 def from_assembly(assembly: Assembly, density: float | None = None, tol: float | None = None,
-                  rel_tol: float = REL_TOL, samples: int = SAMPLES_3D) -> Structure:
-    """The parts of ``assembly`` at their placements (BREP text in part-local coordinates).
+                  rel_tol: float = REL_TOL, samples: int = SAMPLES_3D, gravity=None) -> Structure:
+    """The parts of ``assembly`` at their placements (BREP text in part-local coordinates);
+    ``gravity``: as :func:`from_shapes`.
 
     Density: ``density`` if given, else the part's material Density, else :data:`DEFAULT_DENSITY`.
     """
@@ -249,4 +256,4 @@ def from_assembly(assembly: Assembly, density: float | None = None, tol: float |
             parse_density(part.material.get("Density")) or DEFAULT_DENSITY)
     # the bodies' volumes and centroids are OCC's adaptive integrals of the BREP, not the reader's
     # (FreeCAD's Shape.Volume uses the default rule: 0.06 % off on a designed part, 2 % on a deep hook)
-    return from_shapes(shapes, assembly.grounded, dens, tol=tol, rel_tol=rel_tol, samples=samples)
+    return from_shapes(shapes, assembly.grounded, dens, tol=tol, rel_tol=rel_tol, samples=samples, gravity=gravity)

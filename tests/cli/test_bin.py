@@ -139,6 +139,9 @@ def test_stability_json():
     # the four-bar's parts are no prisms along one axis: --planar auto (the default) is 3D
     assert d["planar"] is False and d["analysis"] == "3D" and d["planar_requested"] == "auto"
     assert d["prism_axis"] is None and d["planar_note"] is None
+    r = run("stability", EXAMPLE, "--planar", "yes")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "--planar yes: the parts have no common prism axis" in r.stderr, r.stderr
     r = run("stability", EXAMPLE, "--key", "Nope")
     assert r.returncode == 2 and "'Nope' is not a part" in r.stderr
 

@@ -248,11 +248,16 @@ def test_stability_bad_number_is_one_line(leaning, option, value, message):
     assert len(lines) == 1 and message in lines[0], r.stderr
 
 
-def test_stability_planar_yes_on_a_plain_stack_is_one_line(leaning):
-    """The undesigned stack's contact normals are all parallel: they fix no prism axis, so auto is 3D
-    and yes is a one-line error (exit 2)."""
-    assert _stability(leaning).splitlines()[0] == "analysis: 3D"
-    r = subprocess.run([BIN, "stability", str(leaning), "--planar", "yes"], capture_output=True, text=True,
-                       timeout=300)
+def test_stability_judges_a_plain_stack_planar_as_design_does(leaning):
+    """The undesigned stack's contact normals are all parallel and fix no prism axis; its equal
+    slabs do (y), as design finds it: auto is planar, with the 3D analysis's energy; --planar yes
+    with a tilt out of the plane is a one-line error (exit 2)."""
+    auto = json.loads(_stability(leaning, "--json"))
+    assert auto["analysis"].startswith("planar") and auto["prism_axis"] == pytest.approx([0, 1, 0], abs=1e-9)
+    full = json.loads(_stability(leaning, "--json", "--planar", "no"))
+    assert full["analysis"] == "3D" and auto["equilibrium"] is full["equilibrium"] is False
+    assert auto["energy"] == pytest.approx(full["energy"], rel=1e-6)
+    r = subprocess.run([BIN, "stability", str(leaning), "--planar", "yes", "--tilt-axis", "1,0,0"],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
-    assert "--planar yes: the parts have no common prism axis" in r.stderr, r.stderr
+    assert "--planar yes: the tilt axis is not the prism axis; use --planar auto or no" in r.stderr, r.stderr

@@ -110,9 +110,12 @@ def test_leaning_stack(doc, command, offset):
     rep = doc.getObject("StabilityReport")
     assert rep is not None
     assert rep.Contacts == 2
-    assert rep.Analysis == "3D"  # contact normals all along z fix no prism axis
-    assert rep.Equilibrium is stable
     data = json.loads(rep.Json)
+    # contact normals all along z fix no prism axis, the equal slabs do (y), as design finds it; the
+    # command's tilt sweep tilts out of their plane: 3D
+    assert rep.Analysis == "3D" and data["prism_axis"] == pytest.approx([0, 1, 0], abs=1e-9)
+    assert "tilt sweep" in data["planar_note"]
+    assert rep.Equilibrium is stable
     if stable:
         assert rep.Energy == 0.0
     else:
