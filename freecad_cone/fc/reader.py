@@ -130,19 +130,21 @@ def _local_shape(obj):
     return shape
 
 
-def _centroid(shape):
+def _mass_properties(shape) -> tuple[float, object]:
+    """Volume and part-local centroid of ``shape``'s solids by OCC's adaptive rule
+    (:func:`~freecad_cone.motion.shapes.volume_centroid`, through BREP text: FreeCAD and OCP are
+    separate OCC builds). FreeCAD's ``Shape.Volume`` and ``CenterOfMass`` use the default rule,
+    2 % off on a designed part's deep B-spline hook (docs/design.md, session 19). No solid: the
+    bounding box's centre and volume 0."""
+    from ..motion.shapes import shape_from_brep, volume_centroid
+
     solids = shape.Solids
-    if len(solids) == 1:
-        return solids[0].CenterOfMass
-    if solids:
-        vol = sum(s.Volume for s in solids)
-        if vol > 0:
-            c = App.Vector()
-            for s in solids:
-                c += s.CenterOfMass * s.Volume
-            return c * (1.0 / vol)
-    bb = shape.BoundBox
-    return bb.Center
+    if not solids:
+        return 0.0, shape.BoundBox.Center
+    vol, c = volume_centroid(shape_from_brep(Part.makeCompound(solids).exportBrepToString()))
+    if vol <= 0:
+        return 0.0, shape.BoundBox.Center
+    return vol, App.Vector(*map(float, c))
 
 
 def _material(obj) -> dict:
@@ -256,7 +258,7 @@ def read_assembly(doc, name: str | None = None, with_brep: bool = True, mass_pro
         placement = parent_plc.multiply(obj.Placement)
         bb = shape.BoundBox
         if mass_properties:
-            volume, centre = float(shape.Volume), _centroid(shape)
+            volume, centre = _mass_properties(shape)
         else:
             volume, centre = float(bb.XLength * bb.YLength * bb.ZLength), bb.Center
         parts[obj.Name] = ModelPart(

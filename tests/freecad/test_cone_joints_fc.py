@@ -13,7 +13,7 @@ from freecad_cone.fc import build, cone_joints
 from freecad_cone.fc.convert import pose_of
 from freecad_cone.fc.reader import grounded_joint_objects, joint_objects, movable_parts, read_assembly
 from freecad_cone.fc.solving import freecad_solve
-from freecad_cone.motion.shapes import shape_from_brep, transformed
+from freecad_cone.motion.shapes import shape_from_brep, transformed, volume_centroid
 
 X, Y, Z = np.eye(3)
 T = 3.0
@@ -141,6 +141,13 @@ def test_write_cone_joints(doc):
 
     model = read_assembly(doc, asm.Name, with_brep=False)
     assert set(model.parts) == {a_new.Name, b_new.Name}
+    # the reader's mass properties are OCC's adaptive integrals, not FreeCAD's Shape.Volume: they
+    # add up to the two boxes' 270 mm³, and the centroids are the engine's (assembly coordinates)
+    assert model.parts[a_new.Name].volume + model.parts[b_new.Name].volume == pytest.approx(270.0, rel=1e-9)
+    for name, feat in (("A", a_new), ("B", b_new)):
+        vol, centroid = volume_centroid(result.parts[name])
+        assert model.parts[feat.Name].volume == pytest.approx(vol, rel=1e-9)
+        assert model.parts[feat.Name].centroid == pytest.approx(centroid, abs=1e-9)
     assert model.grounded == [a_new.Name]
     assert grounded_joint_objects(asm)[0].ObjectToGround == a_new
     # every joint stays in the assembly's coordinate system: the GroundedJoint had left it with the
