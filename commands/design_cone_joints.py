@@ -17,6 +17,8 @@ def summary(d: dict) -> str:
     for key in ("equilibrium_before", "equilibrium_after", "assemblable_after"):
         if key in d:
             lines.append(f"{key.replace('_', ' ')}: {d[key]}")
+    if "unmet_goals" in d:
+        lines.append("goals met" if not d["unmet_goals"] else "goals NOT met: " + ", ".join(d["unmet_goals"]))
     if w.get("parts"):
         lines.append(f"new solids in group '{w['group']}': " + ", ".join(f"{a} -> {b}" for a, b in w["parts"].items()))
     for r in w.get("not_repointed", []):

@@ -336,7 +336,7 @@ def cmd_design(args, out) -> int:
             out.write(format_export(d["step"]) + "\n")
         if args.out:
             out.write(f"saved {args.out}\n")
-    return 0
+    return 3 if args.strict and d["unmet_goals"] else 0
 
 
 def format_rigidity(d: dict) -> str:
@@ -417,7 +417,8 @@ def cmd_export_step(args, out) -> int:
 
 
 _EXIT_STATUS = ("exit status: 0 the command ran (for design, the summary or JSON says whether the goals were "
-                "met); 2 bad input, with a one-line message; 1 internal error")
+                "met); 3 with --strict, the design ran but missed a goal (its outputs are still written); "
+                "2 bad input, with a one-line message; 1 internal error")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -493,6 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="build each joint as its tilted mortise-and-tenon variant "
                          "(MOCCA Fig. 16d; 3D: a block over the patch)")
     ds.add_argument("--key", metavar="PART", help="design for single-key interlocking with this key (goes in last)")
+    ds.add_argument("--strict", action="store_true",
+                    help="exit with status 3 when the design misses a goal (for scripts)")
     ds.add_argument("--iterations", type=_iterations, default=4, metavar="N",
                     help="kinematic/geometric iterations, >= 1 (default 4)")
     ds.add_argument("--min-radius", type=_min_radius, default=0.0, metavar="MM",

@@ -150,6 +150,15 @@ class JointDesign:
                 "contact": self.site.to_dict()}
 
 
+def unmet_goals(r) -> list[str]:
+    """The goals a design's new solids miss: equilibrium, assemblability (when α is set) and each
+    goal asked for (lateral, support_free, interlocking)."""
+    out = [] if r.equilibrium_after else ["equilibrium"]
+    if r.alpha_deg is not None and not r.assemblable_after:
+        out.append("assemblable")
+    return out + [k for k, v in r.goals_after.items() if k != "unsupported_stages" and not v]
+
+
 @dataclass
 class DesignResult:
     parts: dict[str, object]  # name -> new OCP solid (world coordinates), for the parts changed
@@ -173,8 +182,13 @@ class DesignResult:
     goals_before: dict = field(default_factory=dict)  # "lateral" / "support_free" verdicts when asked
     goals_after: dict = field(default_factory=dict)
 
+    def unmet_goals(self) -> list[str]:
+        return unmet_goals(self)
+
     def to_dict(self) -> dict:
+        unmet = unmet_goals(self)
         return {
+            "goals_met": not unmet, "unmet_goals": unmet,
             "equilibrium_before": self.equilibrium_before, "equilibrium_after": self.equilibrium_after,
             "assemblable_before": self.assemblable_before, "assemblable_after": self.assemblable_after,
             "energy_before": self.energy_before, "energy_after": self.energy_after,
@@ -211,6 +225,8 @@ class DesignResult:
                 lines.append(f"{key.replace('_', '-')}{mode}: before {self.goals_before.get(key)}, after {val}")
         lines += [f"  kept {k['parts'][0]} - {k['parts'][1]}: {k['reason']}" for k in self.kept]
         lines += [f"note: {n}" for n in self.notes]
+        unmet = unmet_goals(self)
+        lines.append("goals met" if not unmet else "goals NOT met: " + ", ".join(u.replace("_", "-") for u in unmet))
         lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.time_s.items()))
         return "\n".join(lines)
 
@@ -632,9 +648,8 @@ def _design_rank(r: DesignResult):
     """Which iteration's design to keep: goals met first, then equilibrium, assemblability and
     the lowest equilibrium energy on the solids (a later iteration is not always better: V̄
     relaxed to the cones realised can leave the kinematic design no equilibrium)."""
-    goals = all(v for k, v in r.goals_after.items() if k != "unsupported_stages")
     assm = r.alpha_deg is None or r.assemblable_after
-    return (not (r.equilibrium_after and assm and goals), not r.equilibrium_after, not assm, r.energy_after)
+    return (bool(unmet_goals(r)), not r.equilibrium_after, not assm, r.energy_after)
 
 
 def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, axis, g, lateral_deg, support_free,

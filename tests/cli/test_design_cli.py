@@ -24,10 +24,11 @@ def leaning(tmp_path_factory):
 
 def test_design_json_and_step(leaning, tmp_path):
     step = tmp_path / "step"
-    r = subprocess.run([BIN, "design", str(leaning), "--json", "--step-dir", str(step), "--progress"],
+    r = subprocess.run([BIN, "design", str(leaning), "--json", "--step-dir", str(step), "--progress", "--strict"],
                        capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 0, r.stderr  # --strict: every goal met
     d = json.loads(r.stdout)  # the progress goes to stderr, one timed line per step
+    assert d["goals_met"] is True and d["unmet_goals"] == []
     lines = r.stderr.strip().splitlines()
     assert lines[0].endswith("] the parts as they are: contacts, equilibrium and assemblability"), lines
     assert sum(" built (" in ln for ln in lines) == 2 and lines[-1].endswith("checking the new solids")
@@ -57,6 +58,19 @@ def test_design_json_and_step(leaning, tmp_path):
     whole = read_step(step / "assembly.step")
     assert len(sub_shapes(whole, TopAbs_SOLID)) == 3 and abs(volume(whole) - sum(vols)) <= 1e-6 * 1500.0
     assert d["document"]["parts"] and "saved" not in d  # written into the document, which is not saved
+
+
+def test_design_strict_exits_3_when_a_goal_is_missed_and_still_writes(leaning, tmp_path):
+    """Standing tilted by 85° in every direction is beyond one iteration's joints on the stack."""
+    out = tmp_path / "designed.FCStd"
+    args = [BIN, "design", str(leaning), "--lateral", "85", "--iterations", "1", "--out", str(out)]
+    r = subprocess.run(args + ["--strict"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 3, (r.stdout, r.stderr)
+    assert "goals NOT met: lateral" in r.stdout.splitlines() and out.is_file()
+    r = subprocess.run(args + ["--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr  # without --strict the verdict is in the output only
+    d = json.loads(r.stdout)
+    assert d["goals_met"] is False and d["unmet_goals"] == ["lateral"] and d["goals_after"]["lateral"] is False
 
 
 def test_design_bad_alpha_is_one_line(leaning):

@@ -240,6 +240,13 @@ def test_summary_names_the_parts_that_cannot_be_put_in():
     text = DesignResult.summary(r)
     assert "  not assemblable after: b2 (cone 4.83 deg < alpha 5)" in text.splitlines()
     assert "b1 (" not in text
+    assert text.splitlines()[-2] == "goals NOT met: assemblable"
+    r.assemblable_after, r.goals_after = True, {"lateral": False, "support_free": True, "unsupported_stages": []}
+    assert DesignResult.summary(r).splitlines()[-2] == "goals NOT met: lateral"
+    r.goals_after["lateral"] = True
+    assert DesignResult.summary(r).splitlines()[-2] == "goals met"
+    r.alpha_deg, r.assemblable_after, r.equilibrium_after = None, False, False  # no α: no assemblability goal
+    assert DesignResult.summary(r).splitlines()[-2] == "goals NOT met: equilibrium"
 
 
 def test_unknown_joint_type_is_refused():
