@@ -13,11 +13,13 @@ GRAVITY = "(none: stand under gravity)"
 
 
 def design_options(alpha_deg: float | None, joint_type: str, lateral_deg: float, support_free: bool,
-                   key: str | None, mortise_tenon: bool, min_radius: float) -> dict:
-    """The panel's values as design_assembly's keyword arguments (0 lateral: off)."""
+                   key: str | None, mortise_tenon: bool, min_radius: float, sequence: list[str] | None = None,
+                   max_iterations: int = 4) -> dict:
+    """The panel's values as design_assembly's keyword arguments (0 lateral: off; an empty
+    sequence: the default order)."""
     return {"alpha_deg": alpha_deg, "joint_type": joint_type, "lateral_deg": lateral_deg or None,
             "support_free": bool(support_free), "key": key or None, "mortise_tenon": bool(mortise_tenon),
-            "min_radius": float(min_radius)}
+            "min_radius": float(min_radius), "sequence": sequence or None, "max_iterations": int(max_iterations)}
 
 
 class DesignPanel:
@@ -25,6 +27,7 @@ class DesignPanel:
         from PySide import QtWidgets
 
         self.doc, self.assembly, self.on_done = doc, assembly, on_done
+        self.labels = dict(parts)
         self.form = QtWidgets.QWidget()
         self.form.setWindowTitle("Design cone joints")
         lay = QtWidgets.QFormLayout(self.form)
@@ -57,6 +60,14 @@ class DesignPanel:
         self.min_radius.setDecimals(3)
         self.min_radius.setSuffix(" mm")
         self.min_radius.setToolTip("smallest bend radius of a 2D joint (an end mill's; above any fit clearance)")
+        self.sequence = QtWidgets.QLineEdit()
+        self.sequence.setPlaceholderText("default: grounded parts, then the assembly's order")
+        self.sequence.setToolTip("assembly order: part labels (or names), comma-separated; parts left out go "
+                                 "in after the listed ones (before the key), grounded ones before them")
+        self.iterations = QtWidgets.QSpinBox()
+        self.iterations.setRange(1, 20)
+        self.iterations.setValue(4)
+        self.iterations.setToolTip("kinematic design / geometric realisation rounds at most")
         lay.addRow("Assemblability cone", self.alpha)
         lay.addRow("", self.no_alpha)
         lay.addRow("Joint type", self.joint_type)
@@ -65,16 +76,25 @@ class DesignPanel:
         lay.addRow("Interlocking key", self.key)
         lay.addRow("", self.mortise_tenon)
         lay.addRow("Minimum bend radius", self.min_radius)
+        lay.addRow("Assembly sequence", self.sequence)
+        lay.addRow("Iterations", self.iterations)
 
     def options(self) -> dict:
+        """The values set; a sequence naming no part of the assembly is a ModelError."""
+        from freecad_cone.model import parse_part_names
+
+        sequence = parse_part_names(self.sequence.text(), self.labels, "Assembly sequence", self.assembly.Label)
         return design_options(None if self.no_alpha.isChecked() else self.alpha.value(),
                               self.joint_type.currentText(), self.lateral.value(), self.support_free.isChecked(),
-                              self.key.currentData(), self.mortise_tenon.isChecked(), self.min_radius.value())
+                              self.key.currentData(), self.mortise_tenon.isChecked(), self.min_radius.value(),
+                              sequence, self.iterations.value())
 
     def accept(self):
         import FreeCADGui as Gui
 
-        options = self.options()
+        options = {}
+        if not _common.run_safely("Design cone joints", lambda: options.update(self.options())):
+            return False  # the panel stays open to correct the value
         Gui.Control.closeDialog()
         _common.run_safely("Design cone joints", lambda: self.on_done(self.doc, self.assembly, options))
         return True

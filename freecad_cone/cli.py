@@ -15,6 +15,7 @@ import sys
 
 from . import __version__
 from .errors import ModelError
+from .model import parse_part_names
 
 EXIT_BAD_INPUT = 2
 
@@ -144,17 +145,7 @@ def _floats(text: str, n: int, what: str) -> tuple:
 def _names(text: str | None, model, what: str):
     if text is None:
         return None
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    by_label = {p.label: p.name for p in model.parts.values()}
-    out = []
-    for n in names:
-        if n in model.parts:
-            out.append(n)
-        elif n in by_label:
-            out.append(by_label[n])
-        else:
-            raise ModelError(f"{what}: '{n}' is not a part of assembly '{model.name}'")
-    return out
+    return parse_part_names(text, {p.name: p.label for p in model.parts.values()}, what, model.name)
 
 
 _PLANAR = {"auto": "auto", "yes": True, "no": False}  # --planar: analyse_stability's planar

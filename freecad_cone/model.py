@@ -8,6 +8,7 @@ pose maps local to world coordinates, ``x_world = R @ x_local + t``.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -314,6 +315,20 @@ class Part:
             material=dict(d.get("material", {})),
             size=float(d.get("size", 0.0)),
         )
+
+
+def parse_part_names(text: str, labels: Mapping[str, str], what: str, assembly: str) -> list[str]:
+    """The part names in ``text``, a comma-separated list of names or labels (``labels``: name ->
+    label); one that is neither is a :class:`ModelError` that names ``what`` and ``assembly``."""
+    by_label = {label: name for name, label in labels.items()}
+    out = []
+    for item in (n.strip() for n in text.split(",")):
+        if not item:
+            continue
+        if item not in labels and item not in by_label:
+            raise ModelError(f"{what}: '{item}' is not a part of assembly '{assembly}'")
+        out.append(item if item in labels else by_label[item])
+    return out
 
 
 @dataclass

@@ -159,7 +159,8 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
         QtWidgets.QApplication.processEvents()
         panel = _design_panel()
         assert panel.options() == {"alpha_deg": 5.0, "joint_type": "auto", "lateral_deg": None,
-                                   "support_free": False, "key": None, "mortise_tenon": False, "min_radius": 0.0}
+                                   "support_free": False, "key": None, "mortise_tenon": False, "min_radius": 0.0,
+                                   "sequence": None, "max_iterations": 4}
         assert [panel.key.itemText(i) for i in range(1, panel.key.count())] == ["c0", "c1", "c2"]
         panel.accept()
         QtWidgets.QApplication.processEvents()
@@ -198,8 +199,17 @@ def test_design_panel_cancel_leaves_the_document_unchanged():
         panel.no_alpha.setChecked(True)
         panel.mortise_tenon.setChecked(True)
         panel.key.setCurrentIndex(2)
+        panel.sequence.setText(" c2, c1 ")
+        panel.iterations.setValue(2)
         opts = panel.options()
         assert opts["alpha_deg"] is None and opts["mortise_tenon"] and opts["key"] == "c1"
+        assert opts["sequence"] == ["c2", "c1"] and opts["max_iterations"] == 2
+        # a part the assembly does not have: a message, and the panel stays open to correct it
+        panel.sequence.setText("c2, c9")
+        assert panel.accept() is False
+        QtWidgets.QApplication.processEvents()
+        assert Gui.Control.activeDialog() and "Assembly sequence: 'c9' is not a part of assembly" in _report_text()
+        assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
         os.makedirs(ARTIFACTS, exist_ok=True)
         shot = os.path.join(ARTIFACTS, "gui-design-panel.png")
         assert Gui.getMainWindow().grab().save(shot) and os.path.getsize(shot) > 10000
