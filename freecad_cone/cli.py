@@ -15,7 +15,6 @@ import sys
 
 from . import __version__
 from .errors import ModelError
-from .model import parse_part_names
 
 EXIT_BAD_INPUT = 2
 
@@ -143,6 +142,8 @@ def _floats(text: str, n: int, what: str) -> tuple:
 
 
 def _names(text: str | None, model, what: str):
+    from .model import parse_part_names  # not at the top: --help runs without numpy
+
     if text is None:
         return None
     return parse_part_names(text, {p.name: p.label for p in model.parts.values()}, what, model.name)
