@@ -1,5 +1,6 @@
 """GUI tier: runs inside a real FreeCAD 1.0 window (under Xvfb)."""
 
+import json
 import os
 
 import FreeCAD as App
@@ -127,8 +128,20 @@ def test_live_solve_toggles(example):
     assert not live.is_active(example)
 
 
+def _stability_panel():
+    import freecad_cone_commands.stability_report as sr
+
+    assert Gui.Control.activeDialog(), "Cone_Stability opened no task panel"
+    return sr.last_panel
+
+
 def test_stability_and_rigidity_reports(example):
     Gui.runCommand("Cone_Stability")
+    QtWidgets.QApplication.processEvents()
+    panel = _stability_panel()
+    assert panel.options() == {"alpha_deg": 5.0, "friction": None, "tilt": True, "key": None,
+                               "support_free": False, "sequence": None, "planar": "auto"}
+    assert panel.accept() is True and not Gui.Control.activeDialog()
     Gui.runCommand("Cone_Rigidity")
     QtWidgets.QApplication.processEvents()
     st = example.getObject("StabilityReport")
@@ -172,6 +185,38 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
         assert "equilibrium after: True" in _report_text()
         assert analyse_stability(read_assembly(doc, "Assembly", with_brep=True), alpha_deg=5.0).equilibrium
         assert any("cone" in n.lower() or "design" in n.lower() for n in doc.UndoNames), doc.UndoNames
+    finally:
+        App.closeDocument(doc.Name)
+
+
+def test_stability_panel_options_reach_the_report():
+    """Friction, a key, support-free, a partial sequence and planar "no", set in the panel, are
+    what the analysis ran with (its JSON in the report)."""
+    from freecad_cone.fc import samples
+
+    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
+    doc = samples.leaning_pair_document("stability_panel")
+    try:
+        doc.recompute()
+        App.setActiveDocument(doc.Name)
+        Gui.runCommand("Cone_Stability")
+        QtWidgets.QApplication.processEvents()
+        panel = _stability_panel()
+        panel.friction.setValue(0.6)
+        panel.tilt.setChecked(False)
+        panel.key.setCurrentIndex(3)  # c2
+        panel.support_free.setChecked(True)
+        panel.sequence.setText("c2")
+        panel.planar.setCurrentText("no")
+        assert panel.accept() is True and not Gui.Control.activeDialog()
+        QtWidgets.QApplication.processEvents()
+        rep = doc.getObject("StabilityReport")
+        assert rep is not None, _report_text()[-2000:]
+        d = json.loads(rep.Json)
+        assert d["friction"] == 0.6 and d["key"] == "c2" and d["support_free"] is not None
+        assert d["sequence"] == ["c0", "c2", "c1"] and d["analysis"] == "3D" and d["tilt_angle_deg"] is None
+        # with μ 0.6 the offset stack still topples (friction holds no overturning)
+        assert rep.Equilibrium is False and d["planar_requested"] is False
     finally:
         App.closeDocument(doc.Name)
 
