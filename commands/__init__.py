@@ -10,6 +10,7 @@ COMMANDS = [
     ("Cone_LiveSolve", "live_solve"),
     ("Cone_Stability", "stability_report"),
     ("Cone_Design", "design_cone_joints"),
+    ("Cone_ExportStep", "export_step"),
     ("Cone_Rigidity", "rigidity_report"),
 ]
 

@@ -325,6 +325,8 @@ def cmd_design(args, out) -> int:
     else:
         out.write(result.summary() + "\n")
         if args.step_dir:
+            from .fc.cone_joints import format_export
+
             out.write(format_export(d["step"]) + "\n")
         if args.out:
             out.write(f"saved {args.out}\n")
@@ -370,38 +372,11 @@ def cmd_rigidity(args, out) -> int:
     return 0
 
 
-def format_export(d: dict) -> str:
-    lines = [f"part '{label}': {f['path']}  volume {f['volume']:.6f} mm^3" for label, f in d["files"].items()]
-    lines.append(f"assembly: {d['assembly']}  volume {d['assembly_volume']:.6f} mm^3")
-    for p in d["pairs"]:
-        a, b = p["parts"]
-        if d["clearance"] > 0:
-            lines.append(f"clearance {d['clearance']:g} mm: {b} inset from {a}: distance {p['distance']:.6g} mm, "
-                         f"{p['volume_removed']:.6g} mm^3 removed ({p['expected_removed']:.6g} expected)")
-        else:
-            lines.append(f"joined {a}-{b}: common volume {p['overlap_volume']:.3g} mm^3")
-    return "\n".join(lines)
-
-
 def cmd_export_step(args, out) -> int:
-    from .fc.cone_joints import export_step
+    from .fc.cone_joints import export_step, format_export
     from .fc.document import open_document
 
-    created = not os.path.lexists(args.outdir)
-    try:
-        doc = open_document(args.file)
-        d = export_step(doc, args.outdir, args.assembly, clearance=args.clearance)
-    except BaseException:
-        if created and os.path.isdir(args.outdir):  # made by export_step and left empty: remove it
-            try:
-                os.rmdir(args.outdir)
-            except OSError:
-                pass
-        raise
-    d["warnings"] = []
-    if args.clearance > 0 and not d["pairs"]:
-        d["warnings"].append(f"--clearance {args.clearance:g} mm has no cone joint to apply to (no ConeJoints "
-                             "group joining parts of the assembly): the parts are exported as they are")
+    d = export_step(open_document(args.file), args.outdir, args.assembly, clearance=args.clearance)
     for w in d["warnings"]:
         args.err.write(f"freecad-cone: warning: {w}\n")
     out.write((json.dumps(d, indent=1, default=_json_default) if args.json else format_export(d)) + "\n")

@@ -508,16 +508,50 @@ def export_step(doc, outdir: str, assembly: str | None = None, clearance: float 
     (every part at its placement); each file read back and checked. ``clearance`` > 0 insets the
     second part of every joined pair (:func:`joined_pairs`) by that gap (checked as in
     :func:`freecad_cone.design.clearance.check_clearance`). At clearance 0 the joined pairs are
-    checked not to overlap."""
+    checked not to overlap. ``outdir`` is created if its parent exists; when the export fails, an
+    ``outdir`` it created and left empty is removed again. The result's ``warnings``: a clearance
+    with no cone joint to apply to."""
+    if not clearance >= 0 or math.isinf(clearance):
+        raise ModelError(f"--clearance must be a non-negative number of mm, got {clearance:g}")
+    asm = find_assembly(doc, assembly)
+    created = not os.path.lexists(outdir)
+    folder = _output_folder(outdir)
+    try:
+        d = _export_step(asm, folder, clearance)
+    except BaseException:
+        if created:
+            try:
+                os.rmdir(folder)  # only if still empty
+            except OSError:
+                pass
+        raise
+    d["warnings"] = []
+    if clearance > 0 and not d["pairs"]:
+        d["warnings"].append(f"--clearance {clearance:g} mm has no cone joint to apply to (no ConeJoints group "
+                             "joining parts of the assembly): the parts are exported as they are")
+    return d
+
+
+def format_export(d: dict) -> str:
+    """The text report of :func:`export_step`'s result."""
+    lines = [f"part '{label}': {f['path']}  volume {f['volume']:.6f} mm^3" for label, f in d["files"].items()]
+    lines.append(f"assembly: {d['assembly']}  volume {d['assembly_volume']:.6f} mm^3")
+    for p in d["pairs"]:
+        a, b = p["parts"]
+        if d["clearance"] > 0:
+            lines.append(f"clearance {d['clearance']:g} mm: {b} inset from {a}: distance {p['distance']:.6g} mm, "
+                         f"{p['volume_removed']:.6g} mm^3 removed ({p['expected_removed']:.6g} expected)")
+        else:
+            lines.append(f"joined {a}-{b}: common volume {p['overlap_volume']:.3g} mm^3")
+    return "\n".join(lines)
+
+
+def _export_step(asm, folder: str, clearance: float) -> dict:
     from ..design import solids as S
     from ..design.clearance import ClearanceError, inset
     from ..motion._qp import quiet_stdout
     from ..motion.shapes import transformed
 
-    if not clearance >= 0 or math.isinf(clearance):
-        raise ModelError(f"--clearance must be a non-negative number of mm, got {clearance:g}")
-    asm = find_assembly(doc, assembly)
-    folder = _output_folder(outdir)
     objs, world, local, placement = {}, {}, {}, {}
     for obj, parent_plc, _ in movable_parts(asm):
         shape = Part.getShape(obj, "", needSubElement=False, refine=False, transform=False)

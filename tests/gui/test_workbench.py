@@ -221,6 +221,52 @@ def test_stability_panel_options_reach_the_report():
         App.closeDocument(doc.Name)
 
 
+def test_export_step_command_writes_checked_files_and_leaves_the_document(tmp_path):
+    """Cone_Design, then Cone_ExportStep into a new folder with a 0.1 mm clearance: one file per
+    part plus assembly.step, the joints inset, and the document not changed by the export; an
+    empty folder field is a message with the panel kept open."""
+    from freecad_cone.design.solids import read_step, volume
+    from freecad_cone.fc import samples
+
+    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
+    doc = samples.leaning_pair_document("export_gui")
+    try:
+        doc.recompute()
+        App.setActiveDocument(doc.Name)
+        Gui.runCommand("Cone_Design")
+        QtWidgets.QApplication.processEvents()
+        _design_panel().min_radius.setValue(0.15)  # above the clearance: the joints can be inset
+        assert _design_panel().accept() is True
+        QtWidgets.QApplication.processEvents()
+        before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
+        Gui.runCommand("Cone_ExportStep")
+        QtWidgets.QApplication.processEvents()
+        import freecad_cone_commands.export_step as ex
+
+        panel = ex.last_panel
+        assert Gui.Control.activeDialog() and panel.folder.text().endswith("export_gui_step")
+        panel.folder.setText("  ")
+        assert panel.accept() is False and Gui.Control.activeDialog()
+        QtWidgets.QApplication.processEvents()
+        assert "choose a folder for the STEP files" in _report_text()
+        out = tmp_path / "parts"
+        panel.folder.setText(str(out))
+        panel.clearance.setValue(0.1)
+        assert panel.accept() is True and not Gui.Control.activeDialog()
+        QtWidgets.QApplication.processEvents()
+        files = sorted(os.listdir(out))
+        assert files == ["assembly.step", "c0_cone.step", "c1_cone.step", "c2_cone.step"], files
+        assert "goals met" in _report_text()
+        assert _report_text().count("clearance 0.1 mm: ") == 2  # both joints inset
+        # the inset took material away: less than the three 500 mm³ boxes, by the gap times the joints' area
+        total = sum(volume(read_step(out / f)) for f in files if f != "assembly.step")
+        assert 1500.0 - 20.0 < total < 1500.0 - 0.5
+        assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
+    finally:
+        Gui.Control.closeDialog()  # a failure above must not leave the panel to the next test
+        App.closeDocument(doc.Name)
+
+
 def _design_panel():
     import freecad_cone_commands.design_cone_joints as dc
 
