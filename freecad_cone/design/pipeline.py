@@ -63,6 +63,7 @@ from .realize import (
     GOOD_DISTANCE,
     MARGIN_FRACTION,
     MAX_TILT_DEG,
+    RADIUS_SHORT,
     BoundaryDistance,
     LoopDistance,
     MeshDistance,
@@ -145,9 +146,17 @@ class JointDesign:
                 "u": [float(v) for v in self.realisation.u], "params": self.realisation.params,
                 "required": self.required.to_dict(),
                 "realized": {"half_angle_deg": self.half_angle_deg, "axis": [float(v) for v in self.axis],
+                             "min_bend_radius": _bend_radius(self),
                              "distance": self.realisation.distance, "feasible": self.realisation.feasible,
                              "split_problems": list(self.split_problems)},
                 "contact": self.site.to_dict()}
+
+
+def _bend_radius(joint) -> float | None:
+    """A 2D joint's smallest radius of curvature (mm; None: a 3D patch or a straight profile)."""
+    measure = getattr(joint.realisation.geometry, "min_bend_radius", None)
+    radius = measure() if measure is not None else math.inf
+    return None if math.isinf(radius) else radius
 
 
 def unmet_goals(r) -> list[str]:
@@ -181,6 +190,7 @@ class DesignResult:
     notes: list[str] = field(default_factory=list)
     goals_before: dict = field(default_factory=dict)  # "lateral" / "support_free" verdicts when asked
     goals_after: dict = field(default_factory=dict)
+    min_radius: float = 0.0  # the smallest bend radius asked of 2D joints (mm; 0: none)
 
     def unmet_goals(self) -> list[str]:
         return unmet_goals(self)
@@ -217,8 +227,13 @@ class DesignResult:
             lines.append("  not assemblable after: " + ", ".join(stuck))
         for j in self.joints:
             unmet = "" if j.realisation.feasible else " (constraints not met)"
+            bend = ""
+            radius = _bend_radius(j)
+            if self.min_radius > 0 and radius is not None:
+                short = f", under the {self.min_radius:g} mm asked" if radius < RADIUS_SHORT * self.min_radius else ""
+                bend = f", bend radius {radius:.3g} mm{short}"
             lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, "
-                         f"cone {j.half_angle_deg:.1f} deg{unmet}")
+                         f"cone {j.half_angle_deg:.1f} deg{bend}{unmet}")
         for key, val in self.goals_after.items():
             if key != "unsupported_stages":
                 mode = " (in the parts' plane)" if self.planar and key == "interlocking" else ""
@@ -603,12 +618,11 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         times["verification"] += time.perf_counter() - t0
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
                               force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,
-                              alpha_deg, kept, it, times, notes, goals0, goals1)
+                              alpha_deg, kept, it, times, notes, goals0, goals1, min_radius=min_radius)
         last = result
         if best is None or _design_rank(result) < _design_rank(best):
             best = result
-        if force1.equilibrium and (alpha_deg is None or assm1) and all(
-                v for k, v in goals1.items() if k != "unsupported_stages"):
+        if not unmet_goals(result):
             break
         # iterate: masses from the realised solids; the joints that missed their V̄ and a wrench
         # taken as they are (2D), else V̄ ⊇ each realised cone that missed its V̄ (MOCCA §6.3)

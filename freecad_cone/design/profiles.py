@@ -279,6 +279,14 @@ class PlanarProfile:
     def curvature_term(self, x):
         return self.pieces(x, 2)
 
+    def min_bend_radius(self, samples: int = 4001) -> float:
+        """The smallest radius of curvature along the profile (mm; inf if straight), on a dense
+        grid: the end mill that cuts either part's side of the joint must fit it."""
+        xs = np.linspace(0.0, self.a, samples)
+        kappa = np.abs(self.curvature_term(xs)) / (1.0 + self.slope(xs) ** 2) ** 1.5
+        top = float(np.max(kappa))
+        return math.inf if top <= 0.0 else 1.0 / top
+
     def offset_range(self) -> tuple[float, float]:
         """Exact (min, max) of the offset g over [0, a]."""
         return self.pieces.extremes()

@@ -60,11 +60,18 @@ FEASIBLE_PENALTY = 1e4  # × PENALTY, for the last polish of an infeasible optim
 #: violations below this (1e-4 of the span or of sin α) are not polished: on the 30° leaning tower
 #: polishing one at 1.3e-10 gave a steeper joint whose split failed the volume check, for nothing
 POLISH_VIOLATION = 1e-8
-#: default smallest radius of curvature of a 2D joint (mm; 0: none), capped at MAX_RADIUS_FRACTION
-#: of the contact. With r > 0 an end mill of radius r fits every bend, and insetting the joint by a
-#: fit clearance below r stays valid (narrow deep joints otherwise self-intersect when offset)
+#: default smallest radius of curvature of a 2D joint (mm; 0: none). With r > 0 an end mill of
+#: radius r fits every bend, and insetting the joint by a fit clearance below r stays valid (narrow
+#: deep joints otherwise self-intersect when offset). Until session 20 r was capped at 5 % of the
+#: contact, silently: on the leaning stack's 4 mm contacts 0.3 mm asked gave 0.2 mm bends
 MIN_RADIUS = 0.0
-MAX_RADIUS_FRACTION = 0.05
+#: the bend radius is checked at this many times the realisation samples (at the samples alone
+#: the curvature between them reached 1.1 / r)
+RADIUS_CHECK_DENSITY = 4
+#: the bound is a penalty, met to a small violation (0.148 mm for 0.15 asked on the leaning
+#: stack): a joint's bend radius is reported short of the one asked below this fraction of it.
+#: Aiming 3 % above instead cost that stack its equilibrium
+RADIUS_SHORT = 0.98
 NM_MAXITER = 250  # Nelder–Mead steps per refined grid point
 #: 2D: a Nelder–Mead start stops once its best value has gained no more than 1e-7 + 1e-5·|best| in
 #: 30 iterations. Its simplex tolerances (xatol 1e-4, fatol 1e-10) almost never stopped it: on the
@@ -639,7 +646,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                              f"contact's normal (more than {max_tilt_deg:g} deg)")
     margin = MARGIN_FRACTION * span if margin is None else margin
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
-    radius = min(min_radius, MAX_RADIUS_FRACTION * span)
+    radius = min_radius
+    radius_steps = np.linspace(0.0, 1.0, RADIUS_CHECK_DENSITY * n_samples)
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
     sin_aim = math.sin(math.radians(alpha_deg + ALPHA_AIM_DEG)) if alpha_deg is not None else 0.0
     e = None if direction is None else np.asarray(direction, float)
@@ -672,8 +680,9 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                      + max(0.0, -lo * c - (ps.depth_a - margin)) ** 2) / span ** 2
             # a milling tool (or a clearance offset) of radius r must fit every concave bend: |κ| ≤ 1/r
             if radius > 0:
-                kappa = np.abs(prof.curvature_term(xs)) / (1.0 + prof.slope(xs) ** 2) ** 1.5
-                viol += float(np.sum(np.maximum(kappa * radius - 1.0, 0.0) ** 2)) / len(xs)
+                xr = radius_steps * prof.a
+                kappa = np.abs(prof.curvature_term(xr)) / (1.0 + prof.slope(xr) ** 2) ** 1.5
+                viol += float(np.sum(np.maximum(kappa * radius - 1.0, 0.0) ** 2)) / len(xr)
             # the margin away from the flat ends; on them at least END_CLEARANCE × the distance to
             # the end (the end itself lies on the union's boundary)
             need = np.minimum(margin, END_CLEARANCE * np.minimum(xs, prof.a - xs))

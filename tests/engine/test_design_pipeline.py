@@ -234,7 +234,7 @@ def test_summary_names_the_parts_that_cannot_be_put_in():
     r = SimpleNamespace(joints=[], planar=True, iterations=2, equilibrium_before=False, equilibrium_after=True,
                         energy_before=0.2, energy_after=0.0, alpha_deg=5.0, assemblable_before=True,
                         assemblable_after=False, goals_before={}, goals_after={}, kept=[], notes=[],
-                        time_s={"total": 1.0},
+                        time_s={"total": 1.0}, min_radius=0.0,
                         disassembly_after={"b1": {"half_angle_deg": 12.0, "assemblable": True},
                                            "b2": {"half_angle_deg": 4.8274, "assemblable": False}})
     text = DesignResult.summary(r)
@@ -559,12 +559,26 @@ def test_min_radius_lets_a_fit_clearance_be_applied():
     assert r.equilibrium_after and r.assemblable_after
     for j in r.joints:
         prof = j.realisation.geometry
-        xs = np.linspace(0, prof.a, 400)
+        xs = np.linspace(0, prof.a, 20001)
         kappa = np.abs(prof.curvature_term(xs)) / (1 + prof.slope(xs) ** 2) ** 1.5
-        assert kappa.max() <= 1.1 / 0.15  # the bound is imposed at the 50 realisation samples
+        # checked at 4× the realisation samples (at the 50 alone the curvature reached 1.1 / r)
+        assert kappa.max() <= 1.01 / 0.15
+        assert j.to_dict()["realized"]["min_bend_radius"] == pytest.approx(1 / kappa.max(), rel=1e-3)
+        assert f"bend radius {1 / kappa.max():.3g} mm" in r.summary()
         c = inset(r.parts[j.site.part_a], r.parts[j.site.part_b], 0.1).check
         assert c.ok, c.problems
         assert abs(c.distance - 0.1) < 1e-3
+
+
+def test_a_bend_radius_above_a_twentieth_of_the_contact_is_kept():
+    """The radius asked is what the joints get: it was capped at 5 % of the contact (0.275 mm on
+    these 5.5 mm contacts), so a 0.4 mm end mill did not fit the bends it was promised."""
+    shapes = prisms_from_polygons(leaning_stack_polygons(2, 0.45, 10.0), 5.0)
+    r = design_assembly(shapes=shapes, grounded=["c0"], alpha_deg=ALPHA, min_radius=0.4, max_iterations=1)
+    assert r.joints and r.min_radius == 0.4
+    for j in r.joints:
+        radius = j.to_dict()["realized"]["min_bend_radius"]
+        assert radius is None or radius >= 0.98 * 0.4, (j.site.part_a, j.site.part_b, radius)
 
 
 @pytest.fixture(scope="module")
