@@ -466,7 +466,8 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--iterations", type=_iterations, default=4, metavar="N",
                     help="kinematic/geometric iterations, >= 1 (default 4)")
     ds.add_argument("--min-radius", type=_min_radius, default=0.0, metavar="MM",
-                    help="smallest bend radius of a 2D joint, >= 0 (tool radius; keep it above a later --clearance)")
+                    help="smallest bend radius of a 2D joint, >= 0 (tool radius; keep it above a later --clearance; "
+                         "3D patches are not bounded)")
     ds.add_argument("--out", metavar="OUT.FCStd",
                     help="save the document with the ConeJoints group here (a name ending in .FCStd, in an "
                          "existing folder)")

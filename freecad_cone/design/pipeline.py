@@ -499,6 +499,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     kin_struct = structure
     history, best, last = [], None, None
     notes: list[str] = []
+    if min_radius > 0 and not planar:
+        notes.append(f"the {min_radius:g} mm bend radius bounds 2D joints only: the 3D patches' curvature is "
+                     "not bounded")
     spacing = 0.01 * structure.length_scale
     for it in range(1, max_iterations + 1):
         t0 = time.perf_counter()

@@ -327,8 +327,11 @@ def test_3d_block_on_a_slope_gets_a_patch_joint():
 
     slab = rotated(box(-30, -20, -10, 60, 40, 10), (0, 1, 0), 10)
     blk = rotated(box(-10, -10, 0, 20, 20, 12), (0, 1, 0), 10)
-    r = design_assembly(shapes=[("slab", slab), ("block", blk)], grounded=["slab"], alpha_deg=ALPHA)
+    r = design_assembly(shapes=[("slab", slab), ("block", blk)], grounded=["slab"], alpha_deg=ALPHA, min_radius=0.5)
     assert not r.planar
+    # the bend radius bounds 2D joints only, and the design says so
+    assert r.notes[0] == "the 0.5 mm bend radius bounds 2D joints only: the 3D patches' curvature is not bounded"
+    assert all(j.to_dict()["realized"]["min_bend_radius"] is None for j in r.joints)
     assert not r.equilibrium_before and r.energy_before > 1e-3
     assert r.equilibrium_after and r.assemblable_after, r.summary()
     (j,) = r.joints
