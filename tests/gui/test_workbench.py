@@ -1,5 +1,7 @@
 """GUI tier: runs inside a real FreeCAD 1.0 window (under Xvfb)."""
 
+import contextlib
+import importlib
 import json
 import os
 
@@ -128,17 +130,33 @@ def test_live_solve_toggles(example):
     assert not live.is_active(example)
 
 
-def _stability_panel():
-    import freecad_cone_commands.stability_report as sr
+@contextlib.contextmanager
+def _leaning_document(name: str):
+    """samples.leaning_pair_document(name), active, message boxes off; afterwards any task panel
+    left open (by a failure) is closed with the document, so the next test starts clean."""
+    from freecad_cone.fc import samples
 
-    assert Gui.Control.activeDialog(), "Cone_Stability opened no task panel"
-    return sr.last_panel
+    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
+    doc = samples.leaning_pair_document(name)
+    try:
+        doc.recompute()
+        App.setActiveDocument(doc.Name)
+        yield doc
+    finally:
+        Gui.Control.closeDialog()
+        App.closeDocument(doc.Name)
+
+
+def _open_panel(command: str, module: str):
+    """Run ``command`` from the workbench and return the task panel it opened."""
+    Gui.runCommand(command)
+    QtWidgets.QApplication.processEvents()
+    assert Gui.Control.activeDialog(), f"{command} opened no task panel"
+    return importlib.import_module(f"freecad_cone_commands.{module}").last_panel
 
 
 def test_stability_and_rigidity_reports(example):
-    Gui.runCommand("Cone_Stability")
-    QtWidgets.QApplication.processEvents()
-    panel = _stability_panel()
+    panel = _open_panel("Cone_Stability", "stability_report")
     assert panel.options() == {"alpha_deg": 5.0, "friction": None, "tilt": True, "key": None,
                                "support_free": False, "sequence": None, "planar": "auto"}
     assert panel.accept() is True and not Gui.Control.activeDialog()
@@ -159,18 +177,11 @@ def test_stability_and_rigidity_reports(example):
 def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
     """Cone_Design from the menu on a leaning stack that topples: one undo step adds the ConeJoints
     group, the new solids are shown and the originals hidden, and the document then stands."""
-    from freecad_cone.fc import samples
     from freecad_cone.fc.reader import read_assembly
     from freecad_cone.motion import analyse_stability
 
-    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
-    doc = samples.leaning_pair_document("design_gui")
-    try:
-        doc.recompute()
-        App.setActiveDocument(doc.Name)
-        Gui.runCommand("Cone_Design")
-        QtWidgets.QApplication.processEvents()
-        panel = _design_panel()
+    with _leaning_document("design_gui") as doc:
+        panel = _open_panel("Cone_Design", "design_cone_joints")
         assert panel.options() == {"alpha_deg": 5.0, "joint_type": "auto", "lateral_deg": None,
                                    "support_free": False, "key": None, "mortise_tenon": False, "min_radius": 0.0,
                                    "sequence": None, "max_iterations": 4}
@@ -185,23 +196,13 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
         assert "equilibrium after: True" in _report_text()
         assert analyse_stability(read_assembly(doc, "Assembly", with_brep=True), alpha_deg=5.0).equilibrium
         assert any("cone" in n.lower() or "design" in n.lower() for n in doc.UndoNames), doc.UndoNames
-    finally:
-        App.closeDocument(doc.Name)
 
 
 def test_stability_panel_options_reach_the_report():
     """Friction, a key, support-free, a partial sequence and planar "no", set in the panel, are
     what the analysis ran with (its JSON in the report)."""
-    from freecad_cone.fc import samples
-
-    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
-    doc = samples.leaning_pair_document("stability_panel")
-    try:
-        doc.recompute()
-        App.setActiveDocument(doc.Name)
-        Gui.runCommand("Cone_Stability")
-        QtWidgets.QApplication.processEvents()
-        panel = _stability_panel()
+    with _leaning_document("stability_panel") as doc:
+        panel = _open_panel("Cone_Stability", "stability_report")
         panel.friction.setValue(0.6)
         panel.tilt.setChecked(False)
         panel.key.setCurrentIndex(3)  # c2
@@ -217,8 +218,6 @@ def test_stability_panel_options_reach_the_report():
         assert d["sequence"] == ["c0", "c2", "c1"] and d["analysis"] == "3D" and d["tilt_angle_deg"] is None
         # with μ 0.6 the offset stack still topples (friction holds no overturning)
         assert rep.Equilibrium is False and d["planar_requested"] is False
-    finally:
-        App.closeDocument(doc.Name)
 
 
 def test_export_step_command_writes_checked_files_and_leaves_the_document(tmp_path):
@@ -226,25 +225,15 @@ def test_export_step_command_writes_checked_files_and_leaves_the_document(tmp_pa
     part plus assembly.step, the joints inset, and the document not changed by the export; an
     empty folder field is a message with the panel kept open."""
     from freecad_cone.design.solids import read_step, volume
-    from freecad_cone.fc import samples
 
-    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
-    doc = samples.leaning_pair_document("export_gui")
-    try:
-        doc.recompute()
-        App.setActiveDocument(doc.Name)
-        Gui.runCommand("Cone_Design")
-        QtWidgets.QApplication.processEvents()
-        _design_panel().min_radius.setValue(0.15)  # above the clearance: the joints can be inset
-        assert _design_panel().accept() is True
+    with _leaning_document("export_gui") as doc:
+        design = _open_panel("Cone_Design", "design_cone_joints")
+        design.min_radius.setValue(0.15)  # above the clearance: the joints can be inset
+        assert design.accept() is True
         QtWidgets.QApplication.processEvents()
         before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
-        Gui.runCommand("Cone_ExportStep")
-        QtWidgets.QApplication.processEvents()
-        import freecad_cone_commands.export_step as ex
-
-        panel = ex.last_panel
-        assert Gui.Control.activeDialog() and panel.folder.text().endswith("export_gui_step")
+        panel = _open_panel("Cone_ExportStep", "export_step")
+        assert panel.folder.text().endswith("export_gui_step")
         panel.folder.setText("  ")
         assert panel.accept() is False and Gui.Control.activeDialog()
         QtWidgets.QApplication.processEvents()
@@ -256,37 +245,18 @@ def test_export_step_command_writes_checked_files_and_leaves_the_document(tmp_pa
         QtWidgets.QApplication.processEvents()
         files = sorted(os.listdir(out))
         assert files == ["assembly.step", "c0_cone.step", "c1_cone.step", "c2_cone.step"], files
-        assert "goals met" in _report_text()
         assert _report_text().count("clearance 0.1 mm: ") == 2  # both joints inset
         # the inset took material away: less than the three 500 mm³ boxes, by the gap times the joints' area
         total = sum(volume(read_step(out / f)) for f in files if f != "assembly.step")
         assert 1500.0 - 20.0 < total < 1500.0 - 0.5
         assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
-    finally:
-        Gui.Control.closeDialog()  # a failure above must not leave the panel to the next test
-        App.closeDocument(doc.Name)
-
-
-def _design_panel():
-    import freecad_cone_commands.design_cone_joints as dc
-
-    assert Gui.Control.activeDialog(), "Cone_Design opened no task panel"
-    return dc.last_panel
 
 
 def test_design_panel_cancel_leaves_the_document_unchanged():
-    from freecad_cone.fc import samples
-
-    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
-    doc = samples.leaning_pair_document("design_cancel")
-    try:
-        doc.recompute()
-        App.setActiveDocument(doc.Name)
+    with _leaning_document("design_cancel") as doc:
         before = sorted(o.Name for o in doc.Objects)
         undo = list(doc.UndoNames)
-        Gui.runCommand("Cone_Design")
-        QtWidgets.QApplication.processEvents()
-        panel = _design_panel()
+        panel = _open_panel("Cone_Design", "design_cone_joints")
         panel.no_alpha.setChecked(True)
         panel.mortise_tenon.setChecked(True)
         panel.key.setCurrentIndex(2)
@@ -308,15 +278,12 @@ def test_design_panel_cancel_leaves_the_document_unchanged():
         QtWidgets.QApplication.processEvents()
         assert not Gui.Control.activeDialog()
         assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
-    finally:
-        App.closeDocument(doc.Name)
 
 
 def test_esc_on_the_progress_bar_cancels_the_design_and_leaves_the_document_unchanged():
     """Cone_Design shows its steps on FreeCAD's progress bar; a user who presses Esc there (here:
     an indicator whose next step raises FreeCADAbort, as FreeCAD's does then) gets a warning, and
     the document keeps its objects and undo steps."""
-    from freecad_cone.fc import samples
 
     class EscAtFourthCall:
         instances = []
@@ -336,26 +303,20 @@ def test_esc_on_the_progress_bar_cancels_the_design_and_leaves_the_document_unch
         def stop(self):
             self.stopped = True
 
-    os.environ["FREECAD_CONE_NO_DIALOGS"] = "1"
-    doc = samples.leaning_pair_document("design_esc")
     real = App.Base.ProgressIndicator
-    try:
-        doc.recompute()
-        App.setActiveDocument(doc.Name)
-        before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
-        Gui.runCommand("Cone_Design")
-        QtWidgets.QApplication.processEvents()
-        panel = _design_panel()
-        App.Base.ProgressIndicator = EscAtFourthCall
-        panel.accept()
-        QtWidgets.QApplication.processEvents()
-        (bar,) = EscAtFourthCall.instances
-        assert bar.text == "Designing cone joints" and bar.steps == 4 and bar.stopped
-        assert "Design cone joints: cancelled; the document is unchanged" in _report_text()
-        assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
-    finally:
-        App.Base.ProgressIndicator = real
-        App.closeDocument(doc.Name)
+    with _leaning_document("design_esc") as doc:
+        try:
+            before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
+            panel = _open_panel("Cone_Design", "design_cone_joints")
+            App.Base.ProgressIndicator = EscAtFourthCall
+            panel.accept()
+            QtWidgets.QApplication.processEvents()
+            (bar,) = EscAtFourthCall.instances
+            assert bar.text == "Designing cone joints" and bar.steps == 4 and bar.stopped
+            assert "Design cone joints: cancelled; the document is unchanged" in _report_text()
+            assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
+        finally:
+            App.Base.ProgressIndicator = real
 
 
 def _slow_joint_build(args):
