@@ -84,8 +84,34 @@ class OptionsPanel:
         return True
 
 
+#: the task panel last opened (the GUI tests drive it)
+last_panel: OptionsPanel | None = None
+
+
+class PanelCommand(_common.AssemblyCommand):
+    """A command whose options come from a task panel (``panel_class``, which OK makes call
+    ``apply(doc, assembly, options)``); without a GUI it applies ``defaults``, or with none raises
+    ``headless`` as a ModelError."""
+
+    panel_class: type | None = None
+    defaults: dict | None = None
+    headless = ""
+
+    def run(self, doc, assembly):
+        from freecad_cone.errors import ModelError
+
+        if show(self.panel_class, doc, assembly, self.apply) is None:
+            if self.defaults is None:
+                raise ModelError(self.headless)
+            self.apply(doc, assembly, dict(self.defaults))
+
+    def apply(self, doc, assembly, options: dict):
+        raise NotImplementedError
+
+
 def show(panel_class, doc, assembly, on_done) -> OptionsPanel | None:
     """Open a ``panel_class`` panel (headless: None, and the caller runs with its defaults)."""
+    global last_panel
     if not App.GuiUp:
         return None
     import FreeCADGui as Gui
@@ -98,4 +124,5 @@ def show(panel_class, doc, assembly, on_done) -> OptionsPanel | None:
     model = read_assembly(doc, assembly.Name, with_brep=False, mass_properties=False)
     panel = panel_class(doc, assembly, [(p.name, p.label or p.name) for p in model.parts.values()], on_done)
     Gui.Control.showDialog(panel)
+    last_panel = panel
     return panel

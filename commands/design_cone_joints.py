@@ -1,11 +1,10 @@
 """Cone_Design: design cone joints for the active assembly and write them into the document (MOCCA §5-6)."""
 
-from . import _common
+from . import _common, _panel
+from .design_panel import DesignPanel
 
 #: the defaults of ``bin/freecad-cone design`` (used as they are when there is no GUI)
 OPTIONS = {"alpha_deg": 5.0, "joint_type": "auto"}
-#: the task panel last opened (the GUI tests drive it)
-last_panel = None
 
 
 def summary(d: dict) -> str:
@@ -27,21 +26,15 @@ def summary(d: dict) -> str:
     return "\n".join(lines)
 
 
-class Command(_common.AssemblyCommand):
+class Command(_panel.PanelCommand):
     icon = "Cone_Design"
     menu = "Design cone joints"
     tooltip = ("Design cone joints so the assembly stands (or interlocks) and comes apart: options in a "
                "task panel; the new solids replace the parts in a ConeJoints group, in one undo step")
+    panel_class = DesignPanel
+    defaults = OPTIONS
 
-    def run(self, doc, assembly):
-        global last_panel
-        from . import design_panel
-
-        last_panel = design_panel.show(doc, assembly, self.design)
-        if last_panel is None:
-            self.design(doc, assembly, OPTIONS)
-
-    def design(self, doc, assembly, options: dict):
+    def apply(self, doc, assembly, options: dict):
         from freecad_cone.fc.cone_joints import run_design
         from freecad_cone.fc.progress import freecad_progress
 

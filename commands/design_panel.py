@@ -63,7 +63,3 @@ class DesignPanel(_panel.OptionsPanel):
                               self.support_free.isChecked(), self.key.currentData(), self.mortise_tenon.isChecked(),
                               self.min_radius.value(), self.sequence_value(), self.iterations.value())
 
-
-def show(doc, assembly, on_done) -> DesignPanel | None:
-    """Open the panel (headless: None, and the caller runs with the defaults)."""
-    return _panel.show(DesignPanel, doc, assembly, on_done)

@@ -10,9 +10,6 @@ import os
 
 from . import _common, _panel
 
-#: the task panel last opened (the GUI tests drive it)
-last_panel = None
-
 
 def default_folder(doc) -> str:
     """``<document>_step`` beside a saved document; else in the home folder."""
@@ -61,22 +58,16 @@ class ExportPanel(_panel.OptionsPanel):
         return {"outdir": os.path.expanduser(folder), "clearance": self.clearance.value()}
 
 
-class Command(_common.AssemblyCommand):
+class Command(_panel.PanelCommand):
     icon = "Cone_ExportStep"
     menu = "Export STEP parts"
     tooltip = ("One checked STEP file per part and assembly.step, ready to fabricate; optionally with a fit "
                "clearance at every cone joint")
+    panel_class = ExportPanel
+    headless = ("Export STEP parts needs a folder: without a GUI use bin/freecad-cone export-step or "
+                "freecad_cone.fc.cone_joints.export_step(doc, folder)")
 
-    def run(self, doc, assembly):
-        global last_panel
-        from freecad_cone.errors import ModelError
-
-        last_panel = _panel.show(ExportPanel, doc, assembly, self.export)
-        if last_panel is None:
-            raise ModelError("Export STEP parts needs a folder: without a GUI use bin/freecad-cone export-step "
-                             "or freecad_cone.fc.cone_joints.export_step(doc, folder)")
-
-    def export(self, doc, assembly, options: dict):
+    def apply(self, doc, assembly, options: dict):
         from freecad_cone.fc.cone_joints import export_step, format_export
 
         d = export_step(doc, options["outdir"], assembly.Name, clearance=options["clearance"])

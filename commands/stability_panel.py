@@ -55,7 +55,3 @@ class StabilityPanel(_panel.OptionsPanel):
                                  self.key.currentData(), self.support_free.isChecked(), self.sequence_value(),
                                  self.planar.currentText())
 
-
-def show(doc, assembly, on_done) -> StabilityPanel | None:
-    """Open the panel (headless: None, and the caller runs with the defaults)."""
-    return _panel.show(StabilityPanel, doc, assembly, on_done)

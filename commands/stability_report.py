@@ -1,31 +1,24 @@
 """Cone_Stability: equilibrium, assemblability, tilt and interlocking of the active assembly (MOCCA):
 options in a task panel, the result in a StabilityReport and the contact polygons."""
 
-from . import _common
+from . import _common, _panel
+from .stability_panel import StabilityPanel
 
 #: what runs without a GUI (no panel): planar (3 DOF per part) when the parts are prisms along one
 #: axis, as `design` and the CLI's `stability` judge them; the tilt sweep tilts out of their plane,
 #: so with it "auto" stays 3D
 OPTIONS = {"tilt": True, "planar": "auto"}
-#: the task panel last opened (the GUI tests drive it)
-last_panel = None
 
 
-class Command(_common.AssemblyCommand):
+class Command(_panel.PanelCommand):
     icon = "Cone_Stability"
     menu = "Stability analysis"
     tooltip = ("Contacts, equilibrium under gravity, disassembly cones, tilt and interlocking: options in a "
                "task panel; adds a StabilityReport")
+    panel_class = StabilityPanel
+    defaults = OPTIONS
 
-    def run(self, doc, assembly):
-        global last_panel
-        from . import stability_panel
-
-        last_panel = stability_panel.show(doc, assembly, self.analyse)
-        if last_panel is None:
-            self.analyse(doc, assembly, OPTIONS)
-
-    def analyse(self, doc, assembly, options: dict):
+    def apply(self, doc, assembly, options: dict):
         from freecad_cone.fc.reader import read_assembly
         from freecad_cone.fc.reports import add_points_feature, add_report
         from freecad_cone.fc.writer import transaction

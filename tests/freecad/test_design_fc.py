@@ -134,3 +134,28 @@ def test_a_design_cancelled_from_the_progress_bar_leaves_the_document_as_it_was(
         assert not any(o.Label.startswith("ConeJoints") for o in doc.Objects)
     finally:
         App.closeDocument(doc.Name)
+
+
+def test_the_panel_commands_without_a_gui(doc, monkeypatch):
+    """Headless (no task panel): Cone_Design designs with the CLI's defaults in one undo step;
+    Cone_ExportStep, which needs a folder, says so and changes nothing."""
+    import importlib
+
+    from freecad_cone.fc.gui import commands_package
+
+    messages = []
+    monkeypatch.setattr(App.Console, "PrintError", lambda text: messages.append(text))
+    samples.leaning_pair(doc)
+    doc.recompute()
+    doc.UndoMode = 1
+    App.setActiveDocument(doc.Name)
+    package = commands_package().__name__
+    names = sorted(o.Name for o in doc.Objects)
+    importlib.import_module(f"{package}.export_step").Command().Activated()
+    assert sorted(o.Name for o in doc.Objects) == names
+    assert any("Export STEP parts needs a folder" in m for m in messages), messages
+    importlib.import_module(f"{package}.design_cone_joints").Command().Activated()
+    group = next(o for o in doc.Objects if o.Label.startswith("ConeJoints"))
+    assert len(group.Group) == 3 and not messages[1:], messages
+    doc.undo()
+    assert sorted(o.Name for o in doc.Objects) == names

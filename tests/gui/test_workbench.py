@@ -147,16 +147,16 @@ def _leaning_document(name: str):
         App.closeDocument(doc.Name)
 
 
-def _open_panel(command: str, module: str):
+def _open_panel(command: str):
     """Run ``command`` from the workbench and return the task panel it opened."""
     Gui.runCommand(command)
     QtWidgets.QApplication.processEvents()
     assert Gui.Control.activeDialog(), f"{command} opened no task panel"
-    return importlib.import_module(f"freecad_cone_commands.{module}").last_panel
+    return importlib.import_module("freecad_cone_commands._panel").last_panel
 
 
 def test_stability_and_rigidity_reports(example):
-    panel = _open_panel("Cone_Stability", "stability_report")
+    panel = _open_panel("Cone_Stability")
     assert panel.options() == {"alpha_deg": 5.0, "friction": None, "tilt": True, "key": None,
                                "support_free": False, "sequence": None, "planar": "auto"}
     assert panel.accept() is True and not Gui.Control.activeDialog()
@@ -181,7 +181,7 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
     from freecad_cone.motion import analyse_stability
 
     with _leaning_document("design_gui") as doc:
-        panel = _open_panel("Cone_Design", "design_cone_joints")
+        panel = _open_panel("Cone_Design")
         assert panel.options() == {"alpha_deg": 5.0, "joint_type": "auto", "lateral_deg": None,
                                    "support_free": False, "key": None, "mortise_tenon": False, "min_radius": 0.0,
                                    "sequence": None, "max_iterations": 4}
@@ -202,7 +202,7 @@ def test_stability_panel_options_reach_the_report():
     """Friction, a key, support-free, a partial sequence and planar "no", set in the panel, are
     what the analysis ran with (its JSON in the report)."""
     with _leaning_document("stability_panel") as doc:
-        panel = _open_panel("Cone_Stability", "stability_report")
+        panel = _open_panel("Cone_Stability")
         panel.friction.setValue(0.6)
         panel.tilt.setChecked(False)
         panel.key.setCurrentIndex(3)  # c2
@@ -227,12 +227,12 @@ def test_export_step_command_writes_checked_files_and_leaves_the_document(tmp_pa
     from freecad_cone.design.solids import read_step, volume
 
     with _leaning_document("export_gui") as doc:
-        design = _open_panel("Cone_Design", "design_cone_joints")
+        design = _open_panel("Cone_Design")
         design.min_radius.setValue(0.15)  # above the clearance: the joints can be inset
         assert design.accept() is True
         QtWidgets.QApplication.processEvents()
         before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
-        panel = _open_panel("Cone_ExportStep", "export_step")
+        panel = _open_panel("Cone_ExportStep")
         assert panel.folder.text().endswith("export_gui_step")
         panel.folder.setText("  ")
         assert panel.accept() is False and Gui.Control.activeDialog()
@@ -256,7 +256,7 @@ def test_design_panel_cancel_leaves_the_document_unchanged():
     with _leaning_document("design_cancel") as doc:
         before = sorted(o.Name for o in doc.Objects)
         undo = list(doc.UndoNames)
-        panel = _open_panel("Cone_Design", "design_cone_joints")
+        panel = _open_panel("Cone_Design")
         panel.no_alpha.setChecked(True)
         panel.mortise_tenon.setChecked(True)
         panel.key.setCurrentIndex(2)
@@ -307,7 +307,7 @@ def test_esc_on_the_progress_bar_cancels_the_design_and_leaves_the_document_unch
     with _leaning_document("design_esc") as doc:
         try:
             before, undo = sorted(o.Name for o in doc.Objects), list(doc.UndoNames)
-            panel = _open_panel("Cone_Design", "design_cone_joints")
+            panel = _open_panel("Cone_Design")
             App.Base.ProgressIndicator = EscAtFourthCall
             panel.accept()
             QtWidgets.QApplication.processEvents()
