@@ -16,6 +16,8 @@ def summary(d: dict) -> str:
     for key in ("equilibrium_before", "equilibrium_after", "assemblable_after"):
         if key in d:
             lines.append(f"{key.replace('_', ' ')}: {d[key]}")
+    if d.get("moving_after"):
+        lines.append("moves after: " + ", ".join(d["moving_after"]))
     if "unmet_goals" in d:
         lines.append("goals met" if not d["unmet_goals"] else "goals NOT met: " + ", ".join(d["unmet_goals"]))
     if w.get("parts"):

@@ -191,6 +191,7 @@ class DesignResult:
     goals_before: dict = field(default_factory=dict)  # "lateral" / "support_free" verdicts when asked
     goals_after: dict = field(default_factory=dict)
     min_radius: float = 0.0  # the smallest bend radius asked of 2D joints (mm; 0: none)
+    moving_after: list[str] = field(default_factory=list)  # not in equilibrium: what the motion moves
 
     def unmet_goals(self) -> list[str]:
         return unmet_goals(self)
@@ -206,7 +207,7 @@ class DesignResult:
             "joints": [j.to_dict() for j in self.joints], "parts": sorted(self.parts),
             "disassembly_after": self.disassembly_after, "sequence": self.sequence, "planar": self.planar,
             "alpha_deg": self.alpha_deg, "kept_contacts": self.kept, "time_s": self.time_s, "notes": self.notes,
-            "goals_before": self.goals_before, "goals_after": self.goals_after,
+            "goals_before": self.goals_before, "goals_after": self.goals_after, "moving_after": self.moving_after,
             "removal_directions": ({k: [float(x) for x in v] for k, v in self.kinematic.directions.items()}
                                    if self.kinematic else {}),
         }
@@ -220,6 +221,8 @@ class DesignResult:
                  f"(relative energy {self.energy_before:.3g} -> {self.energy_after:.3g})",
                  f"assemblable (alpha {self.alpha_deg}): before {self.assemblable_before}, "
                  f"after {self.assemblable_after}"]
+        if self.moving_after:
+            lines.append("  moves after: " + ", ".join(self.moving_after) + " (the motion of least potential energy)")
         bound = "" if self.alpha_deg is None else f" < alpha {self.alpha_deg:g}"
         stuck = [f"{n} (cone {d['half_angle_deg']:.2f} deg{bound})"
                  for n, d in self.disassembly_after.items() if not d["assemblable"]]
@@ -298,11 +301,13 @@ def _held(structure: Structure, key: str | None) -> list[str]:
 def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_deg=None, support_free=False,
               key=None):
     """Force-based equilibrium under gravity (with the key and base held when ``key``),
-    disassembly cones, and the optional goals: every tilt of gravity by ``lateral_deg`` (the
-    kinematic design's load cases), every stage, single-key interlocking."""
+    disassembly cones, the optional goals (every tilt of gravity by ``lateral_deg``: the
+    kinematic design's load cases; every stage; single-key interlocking) and, when not in
+    equilibrium, the parts the least-energy motion moves."""
     system = StaticSystem(structure.with_fixed(_held(structure, key)), planar=planar)
     w = system.gravity_vector(gravity)
     force = system.force(w)
+    moving = [] if force.equilibrium else list(system.motion(w).moving)
     cones = assemblability(structure, seq, alpha)
     dis = {n: {"half_angle_deg": float(c.half_angle_deg), "assemblable": bool(ok),
                "axis": None if c.axis is None else [float(x) for x in c.axis]}
@@ -317,7 +322,7 @@ def _verdicts(structure: Structure, planar: bool, gravity, seq, alpha, lateral_d
         goals["unsupported_stages"] = failing
     if key is not None:
         goals["interlocking"] = is_interlocking(structure, key, planar=planar)
-    return force, all(d["assemblable"] for d in dis.values()), dis, goals
+    return force, all(d["assemblable"] for d in dis.values()), dis, goals, moving
 
 
 def _with_mass(structure: Structure, shapes: dict[str, object]) -> Structure:
@@ -472,7 +477,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     held = _held(structure, key)
     step("the parts as they are: contacts, equilibrium and assemblability")
     t0 = time.perf_counter()
-    force0, assm0, _, goals0 = _verdicts(structure, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
+    force0, assm0, _, goals0, _ = _verdicts(structure, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
     times["verification"] += time.perf_counter() - t0
     report = find_sites(structure, seq, planar)
     if not report.sites:
@@ -617,11 +622,13 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         t0 = time.perf_counter()
         changed = {n: s for n, s in current.items() if s is not original[n]}
         after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None, workers, beat)
-        force1, assm1, dis1, goals1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free, key)
+        force1, assm1, dis1, goals1, moving1 = _verdicts(after, planar, g, seq, alpha_deg, lateral_deg, support_free,
+                                                         key)
         times["verification"] += time.perf_counter() - t0
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
                               force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,
-                              alpha_deg, kept, it, times, notes, goals0, goals1, min_radius=min_radius)
+                              alpha_deg, kept, it, times, notes, goals0, goals1, min_radius=min_radius,
+                              moving_after=moving1)
         last = result
         if best is None or _design_rank(result) < _design_rank(best):
             best = result
@@ -704,8 +711,8 @@ def _mortise_tenon_variant(best: DesignResult, original, seq, structure, dens, a
         joints.append(replace(j, realisation=rz, half_angle_deg=0.0, axis=np.asarray(j.realisation.u, float)))
     changed = {n: s for n, s in current.items() if s is not original[n]}
     after = _structure_of(current, seq, structure.grounded, dens, axis if planar else None, workers, heartbeat)
-    force, assm, dis, goals = _verdicts(after, planar, g, seq, None, lateral_deg, support_free, key)
-    return replace(best, parts=changed, joints=joints, equilibrium_after=force.equilibrium,
+    force, assm, dis, goals, moving = _verdicts(after, planar, g, seq, None, lateral_deg, support_free, key)
+    return replace(best, parts=changed, joints=joints, equilibrium_after=force.equilibrium, moving_after=moving,
                    energy_after=force.relative_energy, assemblable_after=assm, disassembly_after=dis,
                    goals_after=goals, alpha_deg=None,
                    notes=best.notes + notes + ["mortise-and-tenon variant: each joint admits one removal "

@@ -71,6 +71,19 @@ def test_design_strict_exits_3_when_a_goal_is_missed_and_still_writes(leaning, t
     assert r.returncode == 0, r.stderr  # without --strict the verdict is in the output only
     d = json.loads(r.stdout)
     assert d["goals_met"] is False and d["unmet_goals"] == ["lateral"] and d["goals_after"]["lateral"] is False
+    assert d["equilibrium_after"] is True and d["moving_after"] == []  # upright it stands: nothing moves
+
+
+def test_design_names_the_parts_that_still_move(leaning):
+    """Bends of 0.3 mm are too blunt for the stack's 4 mm contacts: the upper pair still topples,
+    and the result says which parts move."""
+    r = subprocess.run([BIN, "design", str(leaning), "--min-radius", "0.3", "--iterations", "1", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["equilibrium_after"] is False and d["unmet_goals"] == ["equilibrium"]
+    assert d["moving_after"] == ["c1", "c2"]
+    assert all(j["realized"]["min_bend_radius"] >= 0.98 * 0.3 for j in d["joints"])
 
 
 def test_design_bad_alpha_is_one_line(leaning):
