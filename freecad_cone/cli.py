@@ -36,7 +36,9 @@ def _fmt_vec(v) -> str:
     return "(" + ", ".join(f"{x:.3f}" for x in v) + ")"
 
 
-def format_info(m) -> str:
+def format_info(m, cone_joints=()) -> str:
+    """The text of ``info``: the model's parts, joints and grounded parts, and the cone joints a
+    design recorded on them (:func:`freecad_cone.fc.cone_joints.assembly_cone_joints`)."""
     lines = [
         f"Assembly '{m.label}' ({m.name}): {len(m.parts)} parts, {len(m.joints)} joints, "
         f"{len(m.grounded)} grounded"
@@ -59,15 +61,30 @@ def format_info(m) -> str:
     lines.append("Grounded: " + (", ".join(m.grounded) if m.grounded else "none"))
     for w in m.warnings:
         lines.append(f"Warning: {w}")
-    return "\n".join(lines)
+    return "\n".join(lines + _cone_joint_lines(cone_joints))
+
+
+def _cone_joint_lines(joints) -> list[str]:
+    lines = ["Cone joints:"] if joints else []
+    for j in joints:
+        real = j.get("realized") or {}
+        bend = real.get("min_bend_radius")
+        lines.append(f"  {' - '.join(j['labels'])}: {j.get('type', '?')}-type, u {_fmt_vec(j.get('u', []))}, "
+                     f"cone {real.get('half_angle_deg', float('nan')):.2f} deg"
+                     + ("" if bend is None else f", bend radius {bend:.3g} mm"))
+    return lines
 
 
 def cmd_info(args, out) -> int:
-    _, m = _load(args.file, args.assembly, with_brep=args.brep)
+    from .fc.cone_joints import assembly_cone_joints
+
+    doc, m = _load(args.file, args.assembly, with_brep=args.brep)
+    joints = assembly_cone_joints(doc, m.name)
     if args.json:
-        out.write(json.dumps(m.to_dict(with_brep=args.brep), indent=1) + "\n")
+        out.write(json.dumps({**m.to_dict(with_brep=args.brep), "cone_joints": joints}, indent=1,
+                             default=_json_default) + "\n")
     else:
-        out.write(format_info(m) + "\n")
+        out.write(format_info(m, joints) + "\n")
     return 0
 
 

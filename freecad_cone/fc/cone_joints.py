@@ -477,30 +477,47 @@ def _output_folder(outdir: str) -> str:
     return full
 
 
-def joined_pairs(parts: dict) -> tuple[list[tuple[str, str]], list[dict]]:
-    """(A, B) part-name pairs that a ConeJoints group's JointParams say are joined (B is the part
-    on the +u side, the one inset by a clearance), and the joints whose parts are not in ``parts``."""
+def recorded_joints(parts: dict) -> tuple[list[dict], list[dict]]:
+    """The cone joints the parts' JointParams record (a ConeJoints group's), once each, with their
+    parts by current name (A first: B is the part on the +u side, the one a clearance insets), and
+    the joints whose parts are not both in ``parts`` (name -> object)."""
     resolve = {}
     for name, obj in parts.items():
         resolve[name] = name
         src = getattr(obj, "SourcePart", None)
         if src is not None:
             resolve.setdefault(src.Name, name)
-    pairs, skipped = [], []
+    joints, skipped, seen = [], [], set()
     for obj in parts.values():
         try:
-            joints = json.loads(getattr(obj, "JointParams", "") or "[]")
+            recorded = json.loads(getattr(obj, "JointParams", "") or "[]")
         except ValueError:
             raise ModelError(f"part {named(obj)} has JointParams that are not JSON") from None
-        for j in joints:
+        for j in recorded:
             a, b = (j.get("parts") or [None, None])[:2]
             if a in resolve and b in resolve:
                 pair = (resolve[a], resolve[b])
-                if pair not in pairs and pair[::-1] not in pairs:
-                    pairs.append(pair)
+                if pair not in seen and pair[::-1] not in seen:
+                    seen.add(pair)
+                    joints.append({**j, "parts": list(pair)})
             else:
                 skipped.append({"parts": [a, b], "reason": "not both parts of the assembly"})
-    return pairs, skipped
+    return joints, skipped
+
+
+def joined_pairs(parts: dict) -> tuple[list[tuple[str, str]], list[dict]]:
+    """(A, B) part-name pairs of :func:`recorded_joints`, and the joints skipped."""
+    joints, skipped = recorded_joints(parts)
+    return [tuple(j["parts"]) for j in joints], skipped
+
+
+def assembly_cone_joints(doc, assembly: str | None = None) -> list[dict]:
+    """The cone joints recorded on the assembly's parts (:func:`recorded_joints`), each with
+    its parts' labels: what ``info`` lists."""
+    asm = find_assembly(doc, assembly)
+    objs = {obj.Name: obj for obj, _, _ in movable_parts(asm)}
+    joints, _ = recorded_joints(objs)
+    return [{**j, "labels": [objs[n].Label for n in j["parts"]]} for j in joints]
 
 
 def export_step(doc, outdir: str, assembly: str | None = None, clearance: float = 0.0) -> dict:

@@ -214,6 +214,17 @@ def test_design_out_then_export_step(leaning, tmp_path):
     assert len(e["pairs"]) == 2 and all(p["overlap_volume"] < 1e-6 for p in e["pairs"])
     total = sum(f["volume"] for f in e["files"].values())
     assert abs(total - 1500.0) <= 1e-6 * 1500.0 and abs(e["assembly_volume"] - total) <= 1e-6 * total
+    # info lists the designed document's cone joints, as the design reported them, and exact volumes
+    r = subprocess.run([BIN, "info", str(out), "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    i = json.loads(r.stdout)
+    assert [j["labels"] for j in i["cone_joints"]] == [["c0 (cone)", "c1 (cone)"], ["c1 (cone)", "c2 (cone)"]]
+    for got, want in zip(i["cone_joints"], d["joints"]):
+        assert got["type"] == want["type"] and got["u"] == pytest.approx(want["u"], abs=1e-12)
+        assert got["realized"]["half_angle_deg"] == pytest.approx(want["realized"]["half_angle_deg"], abs=1e-9)
+    assert sum(p["volume"] for p in i["parts"]) == pytest.approx(1500.0, rel=1e-9)
+    text = subprocess.run([BIN, "info", str(out)], capture_output=True, text=True, timeout=300).stdout.splitlines()
+    assert text[text.index("Cone joints:") + 1].startswith("  c0 (cone) - c1 (cone): ")
 
 
 def test_design_unknown_key_is_one_line(leaning):

@@ -250,6 +250,9 @@ def test_export_step_command_writes_checked_files_and_leaves_the_document(tmp_pa
         total = sum(volume(read_step(out / f)) for f in files if f != "assembly.step")
         assert 1500.0 - 20.0 < total < 1500.0 - 0.5
         assert sorted(o.Name for o in doc.Objects) == before and list(doc.UndoNames) == undo
+        Gui.runCommand("Cone_AssemblyInfo")  # lists the cone joints the design recorded
+        QtWidgets.QApplication.processEvents()
+        assert "Cone joints:\n  c0 (cone) - c1 (cone): " in _report_text()
 
 
 def test_design_panel_cancel_leaves_the_document_unchanged():
