@@ -319,15 +319,24 @@ class Part:
 
 def parse_part_names(text: str, labels: Mapping[str, str], what: str, assembly: str) -> list[str]:
     """The part names in ``text``, a comma-separated list of names or labels (``labels``: name ->
-    label); one that is neither is a :class:`ModelError` that names ``what`` and ``assembly``."""
-    by_label = {label: name for name, label in labels.items()}
+    label); one that is neither, or a label several parts have, is a :class:`ModelError` that
+    names ``what`` and ``assembly``."""
+    by_label: dict[str, list[str]] = {}
+    for name, label in labels.items():
+        by_label.setdefault(label, []).append(name)
     out = []
     for item in (n.strip() for n in text.split(",")):
         if not item:
             continue
-        if item not in labels and item not in by_label:
+        if item in labels:
+            out.append(item)
+        elif len(by_label.get(item, ())) == 1:
+            out.append(by_label[item][0])
+        elif item in by_label:
+            raise ModelError(f"{what}: '{item}' is the label of parts {', '.join(by_label[item])} of assembly "
+                             f"'{assembly}': give one of those names")
+        else:
             raise ModelError(f"{what}: '{item}' is not a part of assembly '{assembly}'")
-        out.append(item if item in labels else by_label[item])
     return out
 
 

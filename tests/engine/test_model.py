@@ -65,3 +65,15 @@ def test_with_offset_moves_frame():
     assert np.allclose(j.frame1.t, [1, 2, 8])
     j.with_offset(1, Pose())
     assert j.frame1.distance(f)[0] < 1e-12
+
+
+def test_part_names_from_names_or_labels():
+    from freecad_cone.model import parse_part_names
+
+    labels = {"Box": "Lid", "Box001": "Base", "Box002": "Base", "Lid": "Other"}
+    assert parse_part_names(" Lid , Box001,,", labels, "--sequence", "Asm") == ["Lid", "Box001"]  # a name first
+    assert parse_part_names("Other", labels, "--sequence", "Asm") == ["Lid"]
+    with pytest.raises(ModelError, match="--sequence: 'Base' is the label of parts Box001, Box002 of assembly 'Asm'"):
+        parse_part_names("Base", labels, "--sequence", "Asm")
+    with pytest.raises(ModelError, match="--key: 'Nope' is not a part of assembly 'Asm'"):
+        parse_part_names("Nope", labels, "--key", "Asm")
