@@ -34,7 +34,7 @@ class OptionsPanel:
     def add_alpha(self, QtWidgets, tooltip: str) -> None:
         """``alpha`` (degrees) and its ``no_alpha`` box: no assemblability goal."""
         self.alpha = QtWidgets.QDoubleSpinBox()
-        self.alpha.setRange(0.0, 60.0)
+        self.alpha.setRange(0.1, 60.0)  # in (0, 90) as the CLI's --alpha; "none" is the box below
         self.alpha.setValue(5.0)
         self.alpha.setSuffix(" deg")
         self.alpha.setToolTip(tooltip)
