@@ -39,7 +39,7 @@ class StabilityPanel(_panel.OptionsPanel):
         self.support_free = QtWidgets.QCheckBox("support-free")
         self.support_free.setToolTip("is every stage of the assembly sequence in equilibrium?")
         lay.addRow("", self.support_free)
-        self.add_sequence(QtWidgets, "default: the assembly's order",
+        self.add_sequence(QtWidgets, "default: grounded parts, then the assembly's order",
                           "assembly order for the disassembly cones: part labels (or names), comma-separated; "
                           "parts left out go in after the listed ones, grounded ones before them")
         self.planar = QtWidgets.QComboBox()

@@ -444,8 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="disassembly cone half-angle each part must have, in (0, 90) degrees (default 5; "
                          "'none': removable along some direction)")
     st.add_argument("--sequence", metavar="A,B,C",
-                    help="assembly order (default: the parts' order); parts left out go in after the listed "
-                         "ones, grounded ones before them")
+                    help="assembly order (default: grounded parts, then the parts' order); parts left out go in "
+                         "after the listed ones, grounded ones before them")
     st.add_argument("--tilt", action="store_true", help="smallest tilt (over azimuths) that breaks equilibrium")
     st.add_argument("--tilt-axis", metavar="X,Y,Z", help="tilt about this axis only")
     st.add_argument("--friction", type=_friction, metavar="MU",

@@ -261,8 +261,7 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
         structure = assembly
     else:
         raise TypeError("analyse_stability needs an Assembly or a Structure")
-    seq = list(sequence) if sequence is not None else structure.names
-    structure = structure.reordered(seq)
+    structure = structure.reordered(sequence or ())  # default: the grounded parts, then the others in order
     seq = structure.names
     requested = planar if planar == "auto" else bool(planar)
     # asked for planar, a sweep is about the prism axis only: it tilts out of the plane in "auto" only

@@ -68,6 +68,11 @@ def test_a_partial_sequence_puts_unlisted_grounded_parts_first_and_a_repeated_pa
     assert r.sequence == ["slab", "b", "a"]
     assert r.parts["b"].disassembly_cone_deg == pytest.approx(180.0)  # b touches only a, not yet placed
     assert r.parts["a"].disassembly_cone_deg == pytest.approx(0.0, abs=1e-6)  # held between slab and b
+    # no sequence: the grounded part first, wherever the document lists it (a's cone is then from the slab)
+    asm = stack_assembly()
+    later = Assembly("Stack", parts={k: asm.parts[k] for k in ("a", "b", "slab")}, grounded=["slab"])
+    r = analyse_stability(later)
+    assert r.sequence == ["slab", "a", "b"] and r.parts["a"].disassembly_cone_deg == pytest.approx(90.0)
 
 
 @pytest.mark.parametrize("mu", [-0.1, math.nan, math.inf])
