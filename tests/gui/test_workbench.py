@@ -209,6 +209,9 @@ def test_stability_panel_options_reach_the_report():
         panel.support_free.setChecked(True)
         panel.sequence.setText("c2")
         panel.planar.setCurrentText("no")
+        os.makedirs(ARTIFACTS, exist_ok=True)
+        shot = os.path.join(ARTIFACTS, "gui-stability-panel.png")
+        assert Gui.getMainWindow().grab().save(shot) and os.path.getsize(shot) > 10000
         assert panel.accept() is True and not Gui.Control.activeDialog()
         QtWidgets.QApplication.processEvents()
         rep = doc.getObject("StabilityReport")
