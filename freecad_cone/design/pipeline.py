@@ -148,7 +148,7 @@ class JointDesign:
                 "realized": {"half_angle_deg": self.half_angle_deg, "axis": [float(v) for v in self.axis],
                              "min_bend_radius": _bend_radius(self),
                              "distance": self.realisation.distance, "feasible": self.realisation.feasible,
-                             "split_problems": list(self.split_problems)},
+                             "split_problems": list(self.split_problems), "notes": list(self.realisation.notes)},
                 "contact": self.site.to_dict()}
 
 
@@ -237,6 +237,7 @@ class DesignResult:
                 bend = f", bend radius {radius:.3g} mm{short}"
             lines.append(f"  {j.site.part_a} - {j.site.part_b}: {j.realisation.kind}-type, "
                          f"cone {j.half_angle_deg:.1f} deg{bend}{unmet}")
+            lines += [f"    {n}" for n in j.realisation.notes + j.split_problems]
         for key, val in self.goals_after.items():
             if key != "unsupported_stages":
                 mode = " (in the parts' plane)" if self.planar and key == "interlocking" else ""

@@ -247,9 +247,16 @@ def test_summary_names_the_parts_that_cannot_be_put_in():
     assert DesignResult.summary(r).splitlines()[-2] == "goals met"
     r.alpha_deg, r.assemblable_after, r.equilibrium_after = None, False, False  # no α: no assemblability goal
     r.moving_after = ["b2"]
+    # a joint that missed its constraints says why, under its line
+    r.joints = [SimpleNamespace(site=SimpleNamespace(part_a="b1", part_b="b2"), half_angle_deg=7.25,
+                                split_problems=["volumes do not add up"],
+                                realisation=SimpleNamespace(kind="z", feasible=False, geometry=None,
+                                                            notes=["constraints violated by 0.35 (scaled)"]))]
     text = DesignResult.summary(r).splitlines()
     assert text[-2] == "goals NOT met: equilibrium"
     assert "  moves after: b2 (the motion of least potential energy)" in text
+    at = text.index("  b1 - b2: z-type, cone 7.2 deg (constraints not met)")
+    assert text[at + 1:at + 3] == ["    constraints violated by 0.35 (scaled)", "    volumes do not add up"]
 
 
 def test_unknown_joint_type_is_refused():
