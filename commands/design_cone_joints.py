@@ -8,24 +8,10 @@ OPTIONS = {"alpha_deg": 5.0, "joint_type": "auto"}
 
 
 def summary(d: dict) -> str:
-    w = d.get("written", {})
-    joints = d.get("joints", [])
-    lines = [f"{len(joints)} cone joint(s): " + ", ".join(
-        f"{'-'.join(j.get('parts', []))} {j.get('type', '?')} "
-        f"({(j.get('realized') or {}).get('half_angle_deg', float('nan')):.1f} deg)" for j in joints)]
-    for key in ("equilibrium_before", "equilibrium_after", "assemblable_after"):
-        if key in d:
-            lines.append(f"{key.replace('_', ' ')}: {d[key]}")
-    if d.get("moving_after"):
-        lines.append("moves after: " + ", ".join(d["moving_after"]))
-    if "unmet_goals" in d:
-        lines.append("goals met" if not d["unmet_goals"] else "goals NOT met: " + ", ".join(d["unmet_goals"]))
-    if w.get("parts"):
-        lines.append(f"new solids in group '{w['group']}': " + ", ".join(f"{a} -> {b}" for a, b in w["parts"].items()))
-    for r in w.get("not_repointed", []):
-        lines.append(f"joint {r['joint']} {r['reference']}: {', '.join(r['elements'])} not re-pointed "
-                     f"({r.get('action', r['reason'])})")
-    return "\n".join(lines)
+    """The design's summary (as ``bin/freecad-cone design`` prints it) and what was written."""
+    from freecad_cone.fc.cone_joints import format_written
+
+    return "\n".join([d["summary"], *format_written(d.get("written", {}))])
 
 
 class Command(_panel.PanelCommand):

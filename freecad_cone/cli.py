@@ -341,6 +341,10 @@ def cmd_design(args, out) -> int:
         out.write(json.dumps(d, indent=1, default=_json_default) + "\n")
     else:
         out.write(result.summary() + "\n")
+        if "document" in d:
+            from .fc.cone_joints import format_written
+
+            out.write("".join(line + "\n" for line in format_written(d["document"])))
         if args.step_dir:
             from .fc.cone_joints import format_export
 

@@ -433,7 +433,20 @@ def run_design(doc, assembly_name: str | None = None, progress=None, **options) 
     written = write_cone_joints(doc, asm, result)
     d = dict(result.to_dict())
     d["written"] = written
+    d["summary"] = result.summary()
     return d
+
+
+def format_written(w: dict) -> list[str]:
+    """What :func:`write_cone_joints` did, as report lines: the new solids and the joints it could
+    not re-point."""
+    lines = []
+    if w.get("parts"):
+        lines.append(f"new solids in group '{w['group']}': " + ", ".join(f"{a} -> {b}" for a, b in w["parts"].items()))
+    for r in w.get("not_repointed", []):
+        lines.append(f"joint {r['joint']} {r['reference']}: {', '.join(r['elements'])} not re-pointed "
+                     f"({r.get('action', r['reason'])})")
+    return lines
 
 
 # --- STEP export ------------------------------------------------------------------------------------

@@ -67,6 +67,7 @@ def test_design_strict_exits_3_when_a_goal_is_missed_and_still_writes(leaning, t
     r = subprocess.run(args + ["--strict"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 3, (r.stdout, r.stderr)
     assert "goals NOT met: lateral" in r.stdout.splitlines() and out.is_file()
+    assert "new solids in group 'ConeJoints': c0 -> c0_cone, c1 -> c1_cone, c2 -> c2_cone" in r.stdout
     r = subprocess.run(args + ["--json"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr  # without --strict the verdict is in the output only
     d = json.loads(r.stdout)

@@ -193,7 +193,8 @@ def test_design_command_replaces_parts_with_cone_joint_solids(tmp_path):
         assert group is not None, _report_text()[-2000:]
         assert len(group.Group) == 3
         assert all(f.ViewObject.Visibility and not f.SourcePart.ViewObject.Visibility for f in group.Group)
-        assert "equilibrium after: True" in _report_text()
+        assert "equilibrium: before False, after True" in _report_text() and "goals met" in _report_text()
+        assert "new solids in group 'ConeJoints': c0 -> c0_cone" in _report_text()
         assert analyse_stability(read_assembly(doc, "Assembly", with_brep=True), alpha_deg=5.0).equilibrium
         assert any("cone" in n.lower() or "design" in n.lower() for n in doc.UndoNames), doc.UndoNames
 
