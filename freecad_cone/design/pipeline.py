@@ -799,7 +799,8 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
     """Prepare the site (the union of its two parts and its boundary samples: ``site_args``),
     realise it, split the union by the joint and check the pieces; when that fails (e.g. a joint
     through a thin wall another joint left) realise it once more keeping further in, and as the
-    last resort build it locally over the contact."""
+    last resort build it locally over the contact. A joint of a pair with several contacts is
+    built locally first."""
     from .solids import fuse
 
     start = time.perf_counter()
@@ -810,9 +811,19 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
     rz = _realise_one(job)
     rz.site_index = site.index
     t0 = time.perf_counter()
-    new_a, new_b, problems = _split(rz, shape_a, shape_b, union, planar, site)
-    if problems and all(p.startswith("volume not conserved") for p in problems):
-        new_a, new_b, problems = _split_unmerged(rz, shape_a, shape_b, union, planar, site, problems)
+    local_first = site.pair_contacts > 1
+    if local_first:
+        # Fig. 8: the surface extended beyond this contact runs into the pair's other contacts,
+        # where it cannot separate the two parts (on the shouldered scarecrow's arms the failed
+        # splits, their retries and checks cost ~6 s before each joint was built locally anyway)
+        new_a, new_b, problems = _split_locally(rz, shape_a, shape_b, union, planar,
+                                                f"the two parts touch at {site.pair_contacts} contacts")
+    if not local_first or problems:
+        first = problems if local_first else []
+        new_a, new_b, problems = _split(rz, shape_a, shape_b, union, planar, site)
+        if problems and all(p.startswith("volume not conserved") for p in problems):
+            new_a, new_b, problems = _split_unmerged(rz, shape_a, shape_b, union, planar, site, problems)
+        problems = problems + first if problems else []
     solids_s = time.perf_counter() - t0
     if problems:
         # a fresh search: the previous iteration's joint may be what did not split
@@ -829,8 +840,10 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
             rz.notes.append(f"first realisation not buildable ({'; '.join(problems)}); "
                             f"realised again with margin {RETRY_MARGIN:g} x span")
             problems = []
-        elif planar or rz.feasible:
-            new_a, new_b, problems = _split_locally(rz, shape_a, shape_b, union, problems, planar)
+        elif (planar or rz.feasible) and not local_first:
+            new_a, new_b, local = _split_locally(rz, shape_a, shape_b, union, planar,
+                                                 f"the split by the extended surface failed: {'; '.join(problems)}")
+            problems = problems + local if local else []
         solids_s += time.perf_counter() - t0
     if planar:
         half, ax = planar_exact_cone(rz.geometry)
@@ -962,22 +975,22 @@ def _split_unmerged(rz: Realisation, shape_a, shape_b, union, planar: bool, site
     return (new_a, new_b, []) if not again else (shape_a, shape_b, problems)
 
 
-def _split_locally(rz: Realisation, shape_a, shape_b, union, problems: list[str], planar: bool):
-    """The last resort (after the retry with a wider margin): build the joint inside the
-    parallelogram (2D) or parallelepiped (3D) over its contact, where the extended split tool
-    crossed other material of the two parts (two contacts of one pair, Fig. 8; the sphere's wedges)."""
+def _split_locally(rz: Realisation, shape_a, shape_b, union, planar: bool, why: str):
+    """The joint built inside the parallelogram (2D) or parallelepiped (3D) over its contact: first
+    for a pair with several contacts (Fig. 8), else the last resort after the retry with a wider
+    margin, where the extended split tool crossed other material of the two parts (the sphere's
+    wedges). ``why`` goes into the note. Returns (A, B, problems prefixed "local: ")."""
     from .solids import check_split, local_patch_split, local_planar_split
 
     try:
         res = (local_planar_split if planar else local_patch_split)(rz.geometry, shape_a, shape_b, union)
         chk = check_split(res, shape_a, shape_b, prism_axis=rz.geometry.frame.ez if planar else None)
         if not chk.problems:
-            rz.notes.append(f"built locally over the contact (the split by the extended surface failed: "
-                            f"{'; '.join(problems)})")
+            rz.notes.append(f"built locally over the contact ({why})")
             return res.part_a, res.part_b, []
-        return shape_a, shape_b, problems + [f"local: {p}" for p in chk.problems]
+        return shape_a, shape_b, [f"local: {p}" for p in chk.problems]
     except Exception as exc:
-        return shape_a, shape_b, problems + [f"local: {_error_text(exc)}"]
+        return shape_a, shape_b, [f"local: {_error_text(exc)}"]
 
 
 def _error_text(exc: Exception) -> str:

@@ -9,6 +9,7 @@ are and reported with the reason.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -32,6 +33,9 @@ class JointSite:
     tangents: list[np.ndarray]  # one in-plane tangent (planar) or two (3D), orthonormal with the normal
     corners: np.ndarray  # segment ends (planar, at mid-depth) or polygon vertices (3D)
     extents: list[tuple[float, float]] = field(default_factory=list)  # (min, max) along each tangent
+    # the contacts the two parts have in all, joints or not: with more than one (Fig. 8) a joint
+    # surface extended beyond its contact runs into the others, so the joint is built over its contact
+    pair_contacts: int = 1
 
     @property
     def span(self) -> float:
@@ -63,6 +67,7 @@ def find_sites(structure: Structure, sequence: Sequence[str], planar: bool,
     rank = sequence_rank(structure, sequence)
     sites, kept = [], []
     min_span = min_span_fraction * structure.length_scale
+    pairs = Counter(frozenset((c.part_a, c.part_b)) for c in structure.contacts)
     for c in structure.contacts:
         ra, rb = rank[c.part_a], rank[c.part_b]
         if ra == rb == -1:
@@ -86,7 +91,8 @@ def find_sites(structure: Structure, sequence: Sequence[str], planar: bool,
             corners = np.array([centre + extents[0][0] * tangents[0], centre + extents[0][1] * tangents[0]])
         else:
             corners = np.asarray(oriented.points, float)
-        site = JointSite(len(sites), oriented.part_a, oriented.part_b, oriented, n, centre, tangents, corners, extents)
+        site = JointSite(len(sites), oriented.part_a, oriented.part_b, oriented, n, centre, tangents, corners, extents,
+                         pairs[frozenset((c.part_a, c.part_b))])
         if site.span < min_span:
             kept.append((oriented, f"contact {site.span:.3g} mm wide: too small for a joint (< {min_span:.3g} mm)"))
             continue

@@ -112,6 +112,37 @@ def distance(a, b) -> float:
     return d.Value()
 
 
+def point_distance(p, target, tol: float) -> float:
+    """OCC's distance from the point ``p`` to ``target``; where that is not below ``tol``, the
+    smaller of it and the projections onto the target's B-spline faces whose box holds ``p`` (the
+    foot inside the face). OCC's point–surface extrema can miss the foot on a steep B-spline: on
+    a deep hook (height 2.2 over 2.3 mm) it gave 0.168 mm for a point of a split's joint face that
+    lies on the tool's surface to 1e-14, and that joint failed the check (no face on the tool)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepClass import BRepClass_FaceClassifier
+    from OCP.GeomAbs import GeomAbs_BSplineSurface
+    from OCP.gp import gp_Pnt2d
+    from OCP.ShapeAnalysis import ShapeAnalysis_Surface
+    from OCP.TopAbs import TopAbs_OUT
+
+    d = distance(BRepBuilderAPI_MakeVertex(p).Vertex(), target)
+    if d < tol:
+        return d
+    for f in sub_shapes(target, TopAbs_FACE):
+        if BRepAdaptor_Surface(f).GetType() != GeomAbs_BSplineSurface:
+            continue
+        box = Bnd_Box()
+        BRepBndLib.Add_s(f, box)
+        box.Enlarge(tol)
+        if box.IsOut(p):
+            continue
+        sas = ShapeAnalysis_Surface(BRep_Tool.Surface_s(f))
+        u, v = sas.ValueOfUV(p, 0.1 * tol).Coord()
+        if sas.Gap() < d and BRepClass_FaceClassifier(f, gp_Pnt2d(u, v), tol).State() != TopAbs_OUT:
+            d = sas.Gap()
+    return d
+
+
 def common_volume(a, b) -> float:
     # OCC's two-argument constructors already build: a Build() after one ran the Boolean twice
     shape = boolean(BRepAlgoAPI_Common(), [a], [b])
@@ -778,7 +809,7 @@ def joint_faces(shape, surface_shape, tol: float, touching=None) -> list:
     own = sub_shapes(touching, TopAbs_FACE) if touching is not None else []
 
     def on(p, target) -> bool:
-        return distance(BRepBuilderAPI_MakeVertex(p).Vertex(), target) < tol
+        return point_distance(p, target, tol) < tol
 
     out = []
     for f in sub_shapes(shape, TopAbs_FACE):
@@ -849,6 +880,11 @@ def check_split(res: SplitResult, shape_a, shape_b, rel_tol: float = 1e-6, overl
     va, vb = volume(res.part_a), volume(res.part_b)
     before = va0 + vb0
     rel = abs(va + vb - before) / before
+    empty = [s for s, part in (("A", res.part_a), ("B", res.part_b)) if not sub_shapes(part, TopAbs_SOLID)]
+    if empty:  # the tool did not separate the parts: every piece fell on one side (OCC finds no distance to the other)
+        why = f"the joint surface did not separate the parts: no solid for {' or '.join(empty)}"
+        return SplitCheck("A" not in empty and is_valid(res.part_a), "B" not in empty and is_valid(res.part_b),
+                          False, va, vb, before, rel, 0.0, 0.0, 0.0, math.inf, res.notes + [why])
     ov = None if prism_axis is None else prism_common_volume(res.part_a, res.part_b, prism_axis)
     if ov is None:
         ov = common_volume(res.part_a, res.part_b)
@@ -864,8 +900,7 @@ def check_split(res: SplitResult, shape_a, shape_b, rel_tol: float = 1e-6, overl
         own_a = [f for f in fa if not any(f.IsSame(g) for g in fb)]
         own_b = [f for f in fb if not any(f.IsSame(g) for g in fa)]
         pa, pb = _face_samples(own_a) if own_a else [], _face_samples(own_b) if own_b else []
-        gap = max([distance(BRepBuilderAPI_MakeVertex(p).Vertex(), cb) for p in pa]
-                  + [distance(BRepBuilderAPI_MakeVertex(p).Vertex(), ca) for p in pb] + [0.0])
+        gap = max([point_distance(p, cb, gap_tol) for p in pa] + [point_distance(p, ca, gap_tol) for p in pb] + [0.0])
     chk = SplitCheck(is_valid(res.part_a), is_valid(res.part_b), _closed(res.part_a) and _closed(res.part_b),
                      va, vb, before, rel, ov, area(ca) if ca else 0.0, area(cb) if cb else 0.0, gap)
     p = chk.problems

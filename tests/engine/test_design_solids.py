@@ -169,6 +169,41 @@ def test_joint_face_is_the_exact_profile():
     assert q.Z() == pytest.approx(-0.5 * p.slope(0.0), abs=1e-12)
 
 
+def test_points_on_a_deep_hook_lie_on_its_tool():
+    """A deep, steep n-type hook (height 2.2 over 2.3 mm, the shouldered scarecrow's): OCC's
+    point–face distance misses the foot for some points of the swept profile (63 of 1203 here,
+    0.17 mm off) and the split's check found no joint face; ``point_distance`` projects again."""
+    from OCP.gp import gp_Pnt
+
+    from freecad_cone.design.profiles import PlanarFrame
+
+    ex, ey = np.array([0.45867834951626957, 0.0, -0.8886023698398687]), np.array([0.8886023698398687, 0.0,
+                                                                                  0.45867834951626957])
+    frame = PlanarFrame(np.array([15.0, 5.0, 56.0]), ex, ey, np.cross(ex, ey))
+    prof = PlanarProfile(frame, 2.2933917475813477, 4.443011849199344, "n",
+                         (0.9351168344764069, -2.199598187311823, 0.39999730533467603), "clamped")
+    tool, _ = S.planar_joint_face(prof, (-11.0, 1.0), 5.66)
+    pts = [gp_Pnt(*map(float, frame.to_world(x, float(prof.height(x)), z)))
+           for x in np.linspace(0.0, prof.a, 401) for z in (-7.5, -5.0, -2.5)]
+    assert max(S.point_distance(q, tool, 1e-6) for q in pts) < 1e-9
+    # a point off the face stays off: its distance as the nearest of 20 001 points of the profile
+    off = (1.0, float(prof.height(1.0)) + 0.25)
+    xs = np.linspace(0.0, prof.a, 20001)
+    nearest = float(np.min(np.hypot(xs - off[0], prof.height(xs) - off[1])))
+    q = gp_Pnt(*map(float, frame.to_world(*off, -5.0)))
+    assert S.point_distance(q, tool, 1e-6) == pytest.approx(nearest, abs=1e-6)
+
+
+def test_a_tool_that_does_not_separate_the_parts_is_named():
+    """Every piece on one side (the tool crossed A alone): the check says so, and does not fail
+    on OCC's distance to an empty shape."""
+    A, B = S.box((0, 0, 0), (10, 10, 10)), S.box((0, 0, 10), (10, 10, 10))
+    union = S.fuse(A, B)
+    res = S.SplitResult(union, S._as_one([]), union, A, 1, 0, [])
+    chk = S.check_split(res, A, B)
+    assert not chk.ok and chk.problems == ["the joint surface did not separate the parts: no solid for B"]
+
+
 def test_tilted_principal_direction_split():
     g = math.radians(20)
     u = np.array([math.sin(g), 0, math.cos(g)])
