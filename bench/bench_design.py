@@ -13,7 +13,9 @@ own geometry: 7 parts, 10 contacts, α 10° as in MOCCA's Tree) and a 3D assembl
 size (``samples.horse_like``, boxes: 13 parts on a ground slab, 15 contacts). Our Stack is 9
 blocks + base (the paper's has 10 parts). Our Scarecrow (``samples.scarecrow``) has 4 parts as
 MOCCA's but 3 joints (its 5): each arm hangs on the post alone, and at MOCCA's α = 25° no n- or
-z-type joint holds it (docs/design.md, session 16); it is designed at α = 10° too.
+z-type joint holds it (docs/design.md, session 16); it is designed at α = 10° too. The
+shouldered scarecrow (``samples.shouldered_scarecrow``) has MOCCA's counts, 4 parts and 5 joints:
+each arm rests on a shoulder of the post and against its neck (two contacts of one pair, Fig. 8).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from freecad_cone.motion.samples import leaning_stack_polygons, prisms_from_poly
 
 PAPER_MIN = {"leaning tower 10": 0.23, "leaning tower 20": 0.45, "leaning tower 30": 0.38, "stack": 0.04,
              "scarecrow α 10": 0.08, "scarecrow α 25": 0.08,  # the paper's at α 25 (Table 1)
+             "shouldered scarecrow α 10": 0.08, "shouldered scarecrow α 25": 0.08,
              "sphere, key +z": 2.98, "bonded tower 10": 0.23, "bonded tower 30": 0.38, "tree-like": 0.37,
              "horse-like (3D)": 9.82}
 
@@ -51,6 +54,8 @@ def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
     yield "stack", DS.stack(), "base", None
     yield "scarecrow α 10", DS.scarecrow(), "base", 10.0
     yield "scarecrow α 25", DS.scarecrow(), "base", 25.0  # MOCCA's α (Fig. 15): not in equilibrium here
+    yield "shouldered scarecrow α 10", DS.shouldered_scarecrow(), "base", 10.0
+    yield "shouldered scarecrow α 25", DS.shouldered_scarecrow(), "base", 25.0
     yield "3D block on a 10° slope", "slope", "slab", 5.0
     yield "3D diagonal overhang", "diagonal", "g", 5.0
 
@@ -106,7 +111,7 @@ def main() -> int:
     args = ap.parse_args()
     if args.tree_family:
         return tree_family()
-    print(f"{'case':24s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
+    print(f"{'case':26s} {'joints':>6s} {'eq before':>9s} {'eq after':>8s} {'assembl.':>8s} {'min cone':>8s} "
           f"{'mean cone':>9s} {'kin s':>6s} {'real s':>6s} {'solid s':>7s} {'verif s':>7s} {'total s':>7s} "
           f"{'paper s':>7s} {'target s':>8s}")
     for name, polys, ground, alpha in cases(args.quick, args.sphere, args.paper_size):
@@ -119,7 +124,7 @@ def main() -> int:
         t = r.time_s
         paper = PAPER_MIN.get(name)
         ps = f"{paper * 60:7.1f} {paper * 12:8.1f}" if paper else f"{'-':>7s} {'-':>8s}"
-        print(f"{name:24s} {len(r.joints):6d} {str(r.equilibrium_before):>9s} {str(r.equilibrium_after):>8s} "
+        print(f"{name:26s} {len(r.joints):6d} {str(r.equilibrium_before):>9s} {str(r.equilibrium_after):>8s} "
               f"{str(r.assemblable_after):>8s} {min(cones):8.1f} {statistics.mean(cones):9.1f} {t['kinematic']:6.2f} "
               f"{t['realization']:6.2f} {t['solids']:7.2f} {t['verification']:7.2f} {t['total']:7.2f} {ps}",
               flush=True)

@@ -10,6 +10,9 @@
 * :func:`stack` — MOCCA Fig. 17-like: blocks stacked in a staircase that overhangs its base;
 * :func:`scarecrow` — MOCCA Fig. 15-like: a post on a grounded base with two arms hung on its
   sides by vertical contacts only (not in equilibrium with planar contacts);
+* :func:`shouldered_scarecrow` — the same with MOCCA Table 1's counts (4 parts, 5 joints): the
+  post narrows to a neck above two shoulders, and each arm rests on a shoulder and against the
+  neck, its centroid far outside the shoulder (two contacts of one pair, Fig. 8);
 * :func:`sphere_pieces` — MOCCA Fig. 16's 6-part sphere (3D OCP solids): the sphere cut by the
   planes x = ±y, y = ±z, z = ±x into one piece around each half-axis, 12 planar contacts;
 * :func:`horse_like` — a 3D assembly of MOCCA's Horse's size (13 parts on a grounded slab; our own
@@ -72,6 +75,19 @@ def scarecrow(post_w: float = 20.0, post_h: float = 80.0, arm_w: float = 20.0, a
         "arm_l": rectangle(-arm_w, y0, arm_w, arm_h),
         "arm_r": rectangle(post_w, y0, arm_w, arm_h),
     }
+
+
+def shouldered_scarecrow(post_w: float = 20.0, neck_w: float = 10.0, shoulder: float = 56.0, post_h: float = 80.0,
+                         arm_w: float = 25.0, arm_h: float = 24.0) -> dict[str, list]:
+    """A post ``post_w`` wide up to its shoulders at ``shoulder``, then a neck ``neck_w`` wide up to
+    ``post_h``; each arm (``arm_w`` × ``arm_h``) on a shoulder ((post_w − neck_w)/2 of it) and against
+    the neck. With planar contacts an arm tips about the shoulder's outer edge, sliding up the neck."""
+    a = (post_w - neck_w) / 2
+    post = [(0.0, 0.0), (post_w, 0.0), (post_w, shoulder), (post_w - a, shoulder), (post_w - a, post_h),
+            (a, post_h), (a, shoulder), (0.0, shoulder)]
+    return {"base": rectangle(-40.0, -10.0, 80.0 + post_w, 10.0), "post": post,
+            "arm_l": rectangle(a - arm_w, shoulder, arm_w, arm_h),
+            "arm_r": rectangle(post_w - a, shoulder, arm_w, arm_h)}
 
 
 def sphere_pieces(radius: float = 30.0) -> list[tuple[str, object]]:

@@ -725,6 +725,8 @@ def test_two_contacts_of_one_pair_share_one_u(case):
     assert not r.equilibrium_before
     assert r.equilibrium_after and r.assemblable_after, r.summary()
     assert len(r.joints) == 2 and not any(j.split_problems for j in r.joints)
+    assert all("built locally over the contact (the two parts touch at 2 contacts)" in j.realisation.notes
+               for j in r.joints)
     u0, u1 = (np.asarray(j.realisation.u, float) for j in r.joints)
     assert np.linalg.norm(u0 - u1) < 1e-9
     new = dict(shapes) | r.parts
@@ -732,6 +734,33 @@ def test_two_contacts_of_one_pair_share_one_u(case):
     assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
     assert all(is_valid(s) for s in new.values())
     assert common_volume(new[ground], new[other]) <= 1e-9 * volume(new[other])
+
+
+def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
+    """MOCCA Table 1's scarecrow counts (4 parts, 5 joints): each arm rests on a shoulder and
+    against the neck, two contacts of one pair. Designed at α 10° in one iteration; each arm's
+    two joints share one u and are built over their contacts at once (no failed split, no second
+    realisation); the solids are valid, conserve volume and do not overlap, and every part comes
+    out within α."""
+    shapes = [(n, getattr(s, "wrapped", s)) for n, s in prisms_from_polygons(DS.shouldered_scarecrow(), 10.0)]
+    r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0)
+    assert not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after and r.iterations == 1, r.summary()
+    assert len(r.joints) == 5 and not any(j.split_problems for j in r.joints)
+    arms = [j for j in r.joints if j.site.part_b.startswith("arm")]
+    assert len(arms) == 4
+    for j in arms:
+        assert j.realisation.notes == ["built locally over the contact (the two parts touch at 2 contacts)"]
+    for arm in ("arm_l", "arm_r"):
+        u0, u1 = (np.asarray(j.realisation.u, float) for j in arms if j.site.part_b == arm)
+        assert np.linalg.norm(u0 - u1) < 1e-9
+        assert r.disassembly_after[arm]["half_angle_deg"] >= 10.0
+    new = dict(shapes) | r.parts
+    v0 = sum(volume(s) for _, s in shapes)
+    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
+    assert all(is_valid(s) for s in new.values())
+    for arm in ("arm_l", "arm_r"):
+        assert common_volume(new["post"], new[arm]) <= 1e-9 * volume(new[arm])
 
 
 def test_3d_z_type_patch_joint_holds_the_diagonal_overhang():
