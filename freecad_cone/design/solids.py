@@ -450,10 +450,11 @@ def _bop(op_cls, a, b) -> TopoDS_Shape:
 def local_planar_split(profile: PlanarProfile, shape_a, shape_b, union=None, pad_fraction: float = 0.05) -> SplitResult:
     """The joint built inside the parallelogram over the contact only (x ∈ [0, a], heights within
     the profile's range, through the thickness): there the union is redistributed — below the
-    profile to A, above it to B — and outside it nothing changes. The fallback for a contact
-    whose extended split tool crosses other material of the two parts (two contacts of one pair:
-    the line of one runs through the other, Fig. 8). Refused when A reaches above the contact
-    line or B below it inside the parallelogram (then "below the profile" is not A's side)."""
+    profile to A, above it to B — and outside it nothing changes. The construction for two
+    contacts of one pair (Fig. 8: the extended line of one runs through the other; the pipeline
+    tries it first there), and the fallback for a contact whose extended split tool crosses other
+    material of the two parts. Refused when A reaches above the contact line or B below it inside
+    the parallelogram (then "below the profile" is not A's side)."""
     union = fuse(shape_a, shape_b) if union is None else union
     fr, a, b = profile.frame, profile.a, profile.b
     lo, hi = profile.offset_range()
