@@ -968,7 +968,10 @@ def _split_unmerged(rz: Realisation, shape_a, shape_b, union, planar: bool, site
     splits failed only so (1.3e-6) and was then realised again and built locally."""
     from .solids import fuse, volume
 
-    plain = fuse(shape_a, shape_b, merge=False)
+    try:
+        plain = fuse(shape_a, shape_b, merge=False)
+    except Exception as exc:  # seen on the sphere: that union was not one solid of the parts' volume
+        return shape_a, shape_b, problems + [f"unmerged union: {_error_text(exc)}"]
     if abs(volume(plain) - volume(union)) <= 1e-9 * volume(plain):
         return shape_a, shape_b, problems
     new_a, new_b, again = _split(rz, shape_a, shape_b, plain, planar, site)

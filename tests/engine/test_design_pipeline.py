@@ -736,6 +736,23 @@ def test_two_contacts_of_one_pair_share_one_u(case):
     assert common_volume(new[ground], new[other]) <= 1e-9 * volume(new[other])
 
 
+def test_an_unmerged_union_that_fails_keeps_the_joints_problems(monkeypatch):
+    """The split's second try on the union without merged faces (after a volume-only failure):
+    when OCC cannot fuse the parts so (seen on the sphere, in a worker), the joint keeps its
+    problems and the parts stay as they were; before, the error ended the whole design."""
+    from freecad_cone.design import pipeline, solids
+
+    def no_union(a, b, merge=True):
+        raise RuntimeError("fuse failed: OCC's union of the two parts is not a solid of their total volume")
+
+    monkeypatch.setattr(solids, "fuse", no_union)
+    a, b = object(), object()
+    out = pipeline._split_unmerged(None, a, b, None, True, None, ["volume not conserved: relative error 1.3e-06"])
+    assert out[0] is a and out[1] is b
+    assert out[2] == ["volume not conserved: relative error 1.3e-06",
+                      "unmerged union: fuse failed: OCC's union of the two parts is not a solid of their total volume"]
+
+
 def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
     """MOCCA Table 1's scarecrow counts (4 parts, 5 joints): each arm rests on a shoulder and
     against the neck, two contacts of one pair. Designed at α 10° in one iteration; each arm's
