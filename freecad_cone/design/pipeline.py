@@ -192,6 +192,8 @@ class DesignResult:
     goals_after: dict = field(default_factory=dict)
     min_radius: float = 0.0  # the smallest bend radius asked of 2D joints (mm; 0: none)
     moving_after: list[str] = field(default_factory=list)  # not in equilibrium: what the motion moves
+    # face pairs nearly in contact but beyond the tolerance (a modelling gap or overlap): no joint there
+    skipped: list[dict] = field(default_factory=list)
 
     def unmet_goals(self) -> list[str]:
         return unmet_goals(self)
@@ -206,7 +208,8 @@ class DesignResult:
             "energy_history": list(self.energy_history), "iterations": self.iterations,
             "joints": [j.to_dict() for j in self.joints], "parts": sorted(self.parts),
             "disassembly_after": self.disassembly_after, "sequence": self.sequence, "planar": self.planar,
-            "alpha_deg": self.alpha_deg, "kept_contacts": self.kept, "time_s": self.time_s, "notes": self.notes,
+            "alpha_deg": self.alpha_deg, "kept_contacts": self.kept, "skipped_contacts": self.skipped,
+            "time_s": self.time_s, "notes": self.notes,
             "goals_before": self.goals_before, "goals_after": self.goals_after, "moving_after": self.moving_after,
             "removal_directions": ({k: [float(x) for x in v] for k, v in self.kinematic.directions.items()}
                                    if self.kinematic else {}),
@@ -243,6 +246,8 @@ class DesignResult:
                 mode = " (in the parts' plane)" if self.planar and key == "interlocking" else ""
                 lines.append(f"{key.replace('_', '-')}{mode}: before {self.goals_before.get(key)}, after {val}")
         lines += [f"  kept {k['parts'][0]} - {k['parts'][1]}: {k['reason']}" for k in self.kept]
+        lines += [f"  skipped {k['parts'][0]}/{k['faces'][0]} - {k['parts'][1]}/{k['faces'][1]}: {k['reason']} "
+                  "(no joint there)" for k in self.skipped]
         lines += [f"note: {n}" for n in self.notes]
         unmet = unmet_goals(self)
         lines.append("goals met" if not unmet else "goals NOT met: " + ", ".join(u.replace("_", "-") for u in unmet))
@@ -251,6 +256,17 @@ class DesignResult:
 
 
 # ---------------------------------------------------------------------------------------------------
+
+
+def _near_misses(skipped: list[dict], most: int = 3) -> str:
+    """'' or "; nearly in contact: a/Face2 - b/Face5 (parallel faces 0.01 overlapping ...)", the
+    first ``most`` of them: a modelling gap or overlap is the usual reason parts seem not to touch."""
+    if not skipped:
+        return ""
+    shown = [f"{k['parts'][0]}/{k['faces'][0]} - {k['parts'][1]}/{k['faces'][1]} ({k['reason']})"
+             for k in skipped[:most]]
+    more = f" and {len(skipped) - most} more" if len(skipped) > most else ""
+    return "; nearly in contact: " + ", ".join(shown) + more + " (move the parts to touch within the tolerance)"
 
 
 def _world_shapes(model: Assembly) -> list[tuple[str, object]]:
@@ -472,8 +488,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     seq = structure.names
     axis = structure.prism_axis  # from the contacts or for a stack the shapes: prisms of one thickness
     planar = axis is not None and abs(g @ axis) < 1e-9
+    skipped = [k.to_dict() for k in structure.skipped]
     if not structure.contacts:
-        raise ModelError("the parts do not touch: no contact to turn into a joint")
+        raise ModelError("the parts do not touch: no contact to turn into a joint" + _near_misses(skipped))
 
     held = _held(structure, key)
     step("the parts as they are: contacts, equilibrium and assemblability")
@@ -629,7 +646,7 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
         result = DesignResult(changed, joints, force0.equilibrium, force1.equilibrium, assm0, assm1,
                               force0.relative_energy, force1.relative_energy, history, kin, dis1, seq, planar,
                               alpha_deg, kept, it, times, notes, goals0, goals1, min_radius=min_radius,
-                              moving_after=moving1)
+                              moving_after=moving1, skipped=skipped)
         last = result
         if best is None or _design_rank(result) < _design_rank(best):
             best = result

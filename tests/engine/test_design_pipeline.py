@@ -753,6 +753,28 @@ def test_an_unmerged_union_that_fails_keeps_the_joints_problems(monkeypatch):
                       "unmerged union: fuse failed: OCC's union of the two parts is not a solid of their total volume"]
 
 
+def test_parts_that_nearly_touch_are_named():
+    """A modelling overlap of 0.01 mm (beyond the contact tolerance): with no contact at all the
+    error names the face pair and how far off it is (it said only "the parts do not touch");
+    next to a real contact the design goes on and its summary and JSON list the pair it skipped."""
+    from freecad_cone.errors import ModelError
+    from freecad_cone.motion.samples import box
+
+    g, a = box(0, 0, 0, 20, 10, 10).wrapped, box(12, 0, 9.99, 20, 10, 10).wrapped
+    with pytest.raises(ModelError) as err:
+        design_assembly(shapes=[("g", g), ("a", a)], grounded=["g"], alpha_deg=ALPHA)
+    msg = str(err.value)
+    assert msg.startswith("the parts do not touch") and "nearly in contact: g/Face6 - a/Face5" in msg
+    assert "0.01 interpenetrating" in msg
+
+    b = box(12, 0, 10, 20, 10, 10).wrapped  # on g, overhanging: a real contact and a joint
+    c = box(0, 0, 9.99, 6, 10, 10).wrapped  # sunk 0.01 into g
+    r = design_assembly(shapes=[("g", g), ("b", b), ("c", c)], grounded=["g"], alpha_deg=ALPHA)
+    assert [(j.site.part_a, j.site.part_b) for j in r.joints] == [("g", "b")]
+    assert [k["parts"] for k in r.to_dict()["skipped_contacts"]] == [["g", "c"]]
+    assert "  skipped g/Face6 - c/Face5: parallel faces overlap by area 60 but are 0.01 interpenetrating" in r.summary()
+
+
 def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
     """MOCCA Table 1's scarecrow counts (4 parts, 5 joints): each arm rests on a shoulder and
     against the neck, two contacts of one pair. Designed at α 10° in one iteration; each arm's
