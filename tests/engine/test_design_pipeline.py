@@ -234,7 +234,7 @@ def test_summary_names_the_parts_that_cannot_be_put_in():
     r = SimpleNamespace(joints=[], planar=True, iterations=2, equilibrium_before=False, equilibrium_after=True,
                         energy_before=0.2, energy_after=0.0, alpha_deg=5.0, assemblable_before=True,
                         assemblable_after=False, goals_before={}, goals_after={}, kept=[], notes=[],
-                        time_s={"total": 1.0}, min_radius=0.0, moving_after=[],
+                        time_s={"total": 1.0}, min_radius=0.0, moving_after=[], skipped=[],
                         disassembly_after={"b1": {"half_angle_deg": 12.0, "assemblable": True},
                                            "b2": {"half_angle_deg": 4.8274, "assemblable": False}})
     text = DesignResult.summary(r)
