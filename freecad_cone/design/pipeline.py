@@ -818,11 +818,10 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
     through a thin wall another joint left) realise it once more keeping further in, and as the
     last resort build it locally over the contact. A joint of a pair with several contacts is
     built locally first."""
-    from .solids import fuse
 
     start = time.perf_counter()
     site = job[1].site
-    union = fuse(shape_a, shape_b)
+    union = _union_of(site, shape_a, shape_b)
     ps = (_planar_site if planar else _patch_site)(site, union, *site_args, shape_a, shape_b)
     job = job[:2] + (ps,) + job[3:8] + (union,)
     rz = _realise_one(job)
@@ -871,6 +870,25 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
         half, ax = tc.half_angle_deg, (tc.axis if tc.axis is not None else rz.geometry.u)
     return _BuiltJoint(rz, new_a, new_b, problems, float(half), np.asarray(ax, float), solids_s,
                        time.perf_counter() - start)
+
+
+def _union_of(site: JointSite, shape_a, shape_b):
+    """The union a joint is built in; a clear error naming the two parts when OCC cannot build it,
+    most often because they overlap (interference: a union smaller than the two volumes)."""
+    from .solids import common_volume, fuse, volume
+
+    try:
+        return fuse(shape_a, shape_b)
+    except RuntimeError as exc:
+        a, b = site.part_a, site.part_b
+        try:
+            common = common_volume(shape_a, shape_b)
+        except Exception:  # only for the message
+            common = 0.0
+        if common > 1e-9 * min(volume(shape_a), volume(shape_b)):
+            raise ModelError(f"parts {a} and {b} overlap by {common:.3g} mm³ besides their contact: cone joints "
+                             "need parts that touch without interpenetrating") from exc
+        raise ModelError(f"the joint between {a} and {b} cannot be built: {exc}") from exc
 
 
 def _build_remote(args):

@@ -775,6 +775,19 @@ def test_parts_that_nearly_touch_are_named():
     assert "  skipped g/Face6 - c/Face5: parallel faces overlap by area 60 but are 0.01 interpenetrating" in r.summary()
 
 
+def test_parts_that_interpenetrate_besides_their_contact_are_named():
+    """An L-shaped part on a block, its leg sunk 1 × 3 mm into the block's side: OCC cannot build
+    the union the joint is cut in (it raised "fuse failed: ..."); the error names both parts and
+    the common volume, 30 mm³."""
+    from freecad_cone.errors import ModelError
+    from freecad_cone.motion.samples import box
+
+    g = box(0, 0, 0, 20, 10, 10).wrapped
+    a = box(12, 0, 10, 20, 10, 5).fuse(box(19, 0, 7, 2, 10, 3)).wrapped
+    with pytest.raises(ModelError, match=r"parts g and a overlap by 30 mm³ besides their contact"):
+        design_assembly(shapes=[("g", g), ("a", a)], grounded=["g"], alpha_deg=ALPHA, workers=1)
+
+
 def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
     """MOCCA Table 1's scarecrow counts (4 parts, 5 joints): each arm rests on a shoulder and
     against the neck, two contacts of one pair. Designed at α 10° in one iteration; each arm's
