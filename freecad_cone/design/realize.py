@@ -85,6 +85,11 @@ NM_STALL = (30, 1e-7, 1e-5)
 #: the other, nor with the best of both); with 2 and every equal rectangle searched it is, all 12
 #: joints feasible (3 were not), in 50–57 s instead of 48 (docs/design.md, "3D rectangles")
 PATCH_STARTS = 2
+#: 3D: at most this many of a contact's tied inscribed rectangles are searched, those with a side
+#: most nearly along the removal direction first. The sphere's contacts tie 2 each; a round
+#: contact (a cylinder's end on a slab) ties one per edge of its polygon, and searching all 15
+#: took 68 of a one-joint design's 69 s
+MAX_TIED_RECTANGLES = 4
 GOOD_DISTANCE = 1e-6  # Σ dist below which V ⊆ V̄ counts as met
 #: 2D: a feasible n-type joint this close to V̄ (unit normals within ~0.6° of its cone) is kept
 #: without searching the z-type. On the towers and the stack the z-type then never won (the n-type's
@@ -982,6 +987,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     objective = Objective(faces, wr)
     rects = ([rectangle] if rectangle is not None
              else inscribed_rectangle(ps.polygon, ps.normal, prefer=direction, ties=True))
+    tied = len(rects)
+    rects = rects[:MAX_TIED_RECTANGLES]
     tmax = math.radians(max_tilt_deg)
     evaluators = [_patch_evaluator(r, objective, ps, system, direction, alpha_deg, n_samples, margin, fixed_u, tmax)
                   for r in rects]
@@ -1012,7 +1019,8 @@ def realise_patch(site_cone: SiteCone, ps: PatchSite, system: StaticSystem, dire
     if viol > FEASIBLE_VIOLATION:
         rz.notes.append(f"constraints violated by {math.sqrt(viol):.3g} (scaled)")
     if len(rects) > 1:
-        rz.notes.append(f"searched over {len(rects)} equal inscribed rectangles, kept #{which + 1}")
+        some = f"{len(rects)} of {tied}" if tied > len(rects) else f"{len(rects)}"
+        rz.notes.append(f"searched over {some} equal inscribed rectangles, kept #{which + 1}")
     return rz
 
 

@@ -815,6 +815,25 @@ def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
         assert common_volume(new["post"], new[arm]) <= 1e-9 * volume(new[arm])
 
 
+def test_a_round_contact_searches_a_few_of_its_tied_rectangles():
+    """A cylinder standing on a slab: its round contact's polygon ties one inscribed rectangle per
+    edge (15); the patch is searched over the 4 most nearly along the removal direction (all 15
+    took 68 of the design's 69 s) and the joint still stands and comes out within α."""
+    import cadquery as cq
+
+    from freecad_cone.design.realize import MAX_TIED_RECTANGLES
+
+    slab = cq.Workplane().box(60, 40, 10, centered=(True, True, False)).translate((0, 0, -10)).val().wrapped
+    cyl = cq.Workplane().circle(8).extrude(20).translate((16, 0, 0)).val().wrapped
+    r = design_assembly(shapes=[("slab", slab), ("cyl", cyl)], grounded=["slab"], alpha_deg=ALPHA)
+    (j,) = r.joints
+    note = next(n for n in j.realisation.notes if n.startswith("searched over"))
+    assert note.startswith(f"searched over {MAX_TIED_RECTANGLES} of 15 equal inscribed rectangles")
+    assert j.realisation.feasible and not j.split_problems
+    assert r.equilibrium_after and r.assemblable_after
+    assert r.disassembly_after["cyl"]["half_angle_deg"] >= ALPHA
+
+
 def test_3d_z_type_patch_joint_holds_the_diagonal_overhang():
     """joint_type="z" in 3D: the overhanging box is held by a z-type patch (a ridge and a valley)
     and still comes out within a cone of at least α; the realised cone from dense samples agrees
