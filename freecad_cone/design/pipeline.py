@@ -827,7 +827,8 @@ def _build_joint(job, shape_a, shape_b, planar: bool, samples_3d: int, site_args
     rz = _realise_one(job)
     rz.site_index = site.index
     t0 = time.perf_counter()
-    local_first = site.pair_contacts > 1
+    # (in 3D only a realisation that meets its constraints: see _split_locally's last resort below)
+    local_first = site.pair_contacts > 1 and (planar or rz.feasible)
     if local_first:
         # Fig. 8: the surface extended beyond this contact runs into the pair's other contacts,
         # where it cannot separate the two parts (on the shouldered scarecrow's arms the failed
