@@ -788,6 +788,31 @@ def test_parts_that_interpenetrate_besides_their_contact_are_named():
         design_assembly(shapes=[("g", g), ("a", a)], grounded=["g"], alpha_deg=ALPHA, workers=1)
 
 
+def test_a_3d_block_on_a_step_is_held_by_patches_built_over_both_contacts():
+    """Fig. 8 in 3D: a block narrower than the step it sits on (so no prism assembly), on the
+    tread and against the riser, overhanging. Both patches share one u and are built over their
+    contacts at once; in equilibrium and assemblable (before session 21 the extended splits failed
+    and the design ended after 4 iterations not in equilibrium, relative energy 0.051)."""
+    from freecad_cone.motion.samples import box
+
+    step = box(0, 0, -10, 40, 20, 10).fuse(box(20, 0, 0, 20, 20, 10)).wrapped
+    blk = box(-30, 4, 0, 50, 12, 20).wrapped
+    shapes = [("step", step), ("block", blk)]
+    r = design_assembly(shapes=shapes, grounded=["step"], alpha_deg=ALPHA)
+    assert not r.planar and not r.equilibrium_before
+    assert r.equilibrium_after and r.assemblable_after, r.summary()
+    assert len(r.joints) == 2 and not any(j.split_problems for j in r.joints)
+    assert all("built locally over the contact (the two parts touch at 2 contacts)" in j.realisation.notes
+               for j in r.joints)
+    u0, u1 = (np.asarray(j.realisation.u, float) for j in r.joints)
+    assert np.linalg.norm(u0 - u1) < 1e-9
+    new = dict(shapes) | r.parts
+    v0 = sum(volume(s) for _, s in shapes)
+    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
+    assert all(is_valid(s) for s in new.values())
+    assert common_volume(new["step"], new["block"]) <= 1e-9 * volume(new["block"])
+
+
 def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
     """MOCCA Table 1's scarecrow counts (4 parts, 5 joints): each arm rests on a shoulder and
     against the neck, two contacts of one pair. Designed at α 10° in one iteration; each arm's
