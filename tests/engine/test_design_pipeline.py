@@ -722,6 +722,12 @@ def test_two_contacts_of_one_pair_share_one_u(case):
     polys, ground, other = TWO_CONTACT_PAIRS[case]
     shapes = [(n, getattr(s, "wrapped", s)) for n, s in prisms_from_polygons(polys, 10.0)]
     r = design_assembly(shapes=shapes, grounded=[ground], alpha_deg=ALPHA)
+    _assert_pair_designed_over_both_contacts(r, shapes, ground, other)
+
+
+def _assert_pair_designed_over_both_contacts(r, shapes, ground: str, other: str):
+    """Not in equilibrium before; after, in equilibrium and assemblable, both joints built locally
+    at once with one u, volumes conserved, valid, no overlap."""
     assert not r.equilibrium_before
     assert r.equilibrium_after and r.assemblable_after, r.summary()
     assert len(r.joints) == 2 and not any(j.split_problems for j in r.joints)
@@ -799,18 +805,8 @@ def test_a_3d_block_on_a_step_is_held_by_patches_built_over_both_contacts():
     blk = box(-30, 4, 0, 50, 12, 20).wrapped
     shapes = [("step", step), ("block", blk)]
     r = design_assembly(shapes=shapes, grounded=["step"], alpha_deg=ALPHA)
-    assert not r.planar and not r.equilibrium_before
-    assert r.equilibrium_after and r.assemblable_after, r.summary()
-    assert len(r.joints) == 2 and not any(j.split_problems for j in r.joints)
-    assert all("built locally over the contact (the two parts touch at 2 contacts)" in j.realisation.notes
-               for j in r.joints)
-    u0, u1 = (np.asarray(j.realisation.u, float) for j in r.joints)
-    assert np.linalg.norm(u0 - u1) < 1e-9
-    new = dict(shapes) | r.parts
-    v0 = sum(volume(s) for _, s in shapes)
-    assert abs(sum(volume(s) for s in new.values()) - v0) <= 1e-6 * v0
-    assert all(is_valid(s) for s in new.values())
-    assert common_volume(new["step"], new["block"]) <= 1e-9 * volume(new["block"])
+    assert not r.planar
+    _assert_pair_designed_over_both_contacts(r, shapes, "step", "block")
 
 
 def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
