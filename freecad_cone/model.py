@@ -355,6 +355,19 @@ class Assembly:
     def __post_init__(self):
         self.validate()
 
+    def mates_note(self) -> str | None:
+        """For the statics (stability, design): what the assembly's joints are there. A mate places
+        two parts (FreeCAD assemblies are positioned with Fixed joints); it is not glue, so the parts
+        are judged as blocks on their contacts. None without joints."""
+        if not self.joints:
+            return None
+        counts: dict[str, int] = {}
+        for j in self.joints:
+            counts[j.type] = counts.get(j.type, 0) + 1
+        kinds = ", ".join(f"{t} {n}" for t, n in counts.items())
+        return (f"the assembly's {len(self.joints)} joint(s) ({kinds}) place the parts but do not hold them here: "
+                "each part stands or falls on its contacts")
+
     def validate(self) -> None:
         for g in self.grounded:
             if g not in self.parts:

@@ -451,6 +451,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     # tripled the sphere's realisation time and cost it its interlocking (its z joints came out
     # blunter); the z-type patch is built when asked for (joint_type="z")
     kinds_3d = (N_TYPE,) if joint_type == "auto" else kinds
+    notes: list[str] = []
+    if model is not None and model.mates_note():
+        notes.append(model.mates_note())
     if model is not None:
         named = _world_shapes(model)
         grounded = list(model.grounded)
@@ -521,7 +524,6 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     rectangles: dict[int, tuple] = {}  # 3D: each site's inscribed rectangle, from its first realisation
     kin_struct = structure
     history, best, last = [], None, None
-    notes: list[str] = []
     if min_radius > 0 and not planar:
         notes.append(f"the {min_radius:g} mm bend radius bounds 2D joints only: the 3D patches' curvature is "
                      "not bounded")

@@ -71,6 +71,7 @@ class StabilityResult:
     prism_axis: list[float] | None = None  # the parts' common prism axis, if any (planar or not)
     planar_requested: bool | str = False  # what was asked: True, False or "auto"
     planar_note: str | None = None  # why the analysis is 3D although the parts are prisms along one axis
+    notes: list[str] = field(default_factory=list)
 
     @property
     def analysis(self) -> str:
@@ -111,6 +112,7 @@ class StabilityResult:
             "prism_axis": self.prism_axis,
             "planar_requested": self.planar_requested,
             "planar_note": self.planar_note,
+            "notes": list(self.notes),
         }
 
     def summary(self) -> str:
@@ -132,6 +134,7 @@ class StabilityResult:
                             if self.unsupported_stages else ""))
         for s in self.skipped:
             lines.append(f"  skipped {s.part_a}/{s.face_a} – {s.part_b}/{s.face_b}: {s.reason}")
+        lines += [f"note: {n}" for n in self.notes]
         lines.append(f"time: {self.time_ms:.0f} ms")
         return "\n".join(lines)
 
@@ -288,7 +291,8 @@ def analyse_stability(assembly: Assembly | Structure, alpha_deg: float | None = 
         tolerance=structure.tolerance,
         prism_axis=None if structure.prism_axis is None else [float(x) for x in structure.prism_axis],
         planar_requested=requested,
-        planar_note=None if planar else _planar_note(structure, blocker, requested))
+        planar_note=None if planar else _planar_note(structure, blocker, requested),
+        notes=[n for n in [assembly.mates_note() if isinstance(assembly, Assembly) else None] if n])
     if tilt or tilt_axis is not None:
         tr = tilt_analysis(system, gravity, axis=tilt_axis, n_azimuths=n_azimuths, tol_deg=tilt_tol_deg)
         result.tilt_angle_deg = tr.angle_deg

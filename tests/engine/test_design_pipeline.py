@@ -809,6 +809,23 @@ def test_a_3d_block_on_a_step_is_held_by_patches_built_over_both_contacts():
     _assert_pair_designed_over_both_contacts(r, shapes, "step", "block")
 
 
+def test_a_design_from_a_model_with_mates_says_they_do_not_hold_the_parts():
+    """An assembly model as the FreeCAD reader gives it, a box Fixed to the slab it overhangs:
+    the design treats the box as resting on its contact (it designs a joint) and notes the mate."""
+    from freecad_cone.model import Assembly, Joint, Part, Pose
+    from freecad_cone.motion.samples import box
+    from freecad_cone.motion.shapes import brep_text
+
+    parts = {"slab": Part("slab", "slab", Pose((0, 0, 0)), brep=brep_text(box(0, 0, -10, 20, 10, 10).wrapped)),
+             "b": Part("b", "b", Pose((12, 0, 0)), brep=brep_text(box(0, 0, 0, 20, 10, 10).wrapped))}
+    model = Assembly("A", parts=parts, joints=[Joint("Fix", "Fixed", "slab", "b")], grounded=["slab"])
+    r = design_assembly(model, alpha_deg=ALPHA, workers=1)
+    assert not r.equilibrium_before and r.equilibrium_after and len(r.joints) == 1
+    note = ("the assembly's 1 joint(s) (Fixed 1) place the parts but do not hold them here: "
+            "each part stands or falls on its contacts")
+    assert r.notes[0] == note and f"note: {note}" in r.summary()
+
+
 def test_the_shouldered_scarecrow_with_the_papers_five_joints_is_designed():
     """MOCCA Table 1's scarecrow counts (4 parts, 5 joints): each arm rests on a shoulder and
     against the neck, two contacts of one pair. Designed at α 10° in one iteration; each arm's

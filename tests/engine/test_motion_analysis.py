@@ -39,6 +39,26 @@ def test_result_dict_has_the_issue_keys_and_is_json():
     assert "equilibrium: yes" in r.summary()
 
 
+def test_the_assemblys_mates_are_named_as_not_holding_the_parts():
+    """FreeCAD assemblies position parts with Fixed joints; the statics judge the parts as blocks
+    on their contacts and say so: b on a's edge falls although a Fixed joint "holds" it."""
+    from dataclasses import replace
+
+    from freecad_cone.model import Joint
+
+    asm = stack_assembly()
+    asm.parts["b"] = replace(asm.parts["b"], placement=Pose((8, -5, 20)))  # its centroid beyond a's edge
+    plain = analyse_stability(asm)
+    assert plain.notes == [] and "note:" not in plain.summary()
+    mated = replace(asm, joints=[Joint("Fix", "Fixed", "a", "b"), Joint("Fix001", "Fixed", "slab", "a"),
+                                 Joint("Hinge", "Revolute", "slab", "a")])
+    r = analyse_stability(mated)
+    note = ("the assembly's 3 joint(s) (Fixed 2, Revolute 1) place the parts but do not hold them here: "
+            "each part stands or falls on its contacts")
+    assert r.notes == [note] and f"note: {note}" in r.summary() and r.to_dict()["notes"] == [note]
+    assert r.equilibrium is False and r.relative_energy == pytest.approx(plain.relative_energy, rel=1e-9)
+
+
 def test_sequence_sets_the_disassembly_cones():
     asm = stack_assembly()
     r = analyse_stability(asm)  # default: the assembly's order slab, a, b
