@@ -451,9 +451,8 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
     # tripled the sphere's realisation time and cost it its interlocking (its z joints came out
     # blunter); the z-type patch is built when asked for (joint_type="z")
     kinds_3d = (N_TYPE,) if joint_type == "auto" else kinds
-    notes: list[str] = []
-    if model is not None and model.mates_note():
-        notes.append(model.mates_note())
+    mates = model.mates_note() if model is not None else None
+    notes: list[str] = [mates] if mates else []
     if model is not None:
         named = _world_shapes(model)
         grounded = list(model.grounded)
