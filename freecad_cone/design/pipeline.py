@@ -603,7 +603,9 @@ def design_assembly(model: Assembly | None = None, *, shapes: Sequence[tuple[str
                 if prev is not None:
                     rz0 = prev.realisation
                     opts["keep"] = (rz0.kind, [math.radians(rz0.params["tilt_deg"])]
-                                    + [rz0.params[k] for k in PARAM_NAMES[rz0.kind]])
+                                    + [rz0.params[k] for k in PARAM_NAMES[rz0.kind]]
+                                    + [math.atan(rz0.params[k]) for k in ("end_slope1", "end_slope2")
+                                       if "end_slope1" in rz0.params])
                     opts["keep_only"] = site.index in fixed
             if (a, b) in shared_u:  # Fig. 8: every joint between the same two parts has one u
                 opts["fixed_u"] = shared_u[(a, b)]

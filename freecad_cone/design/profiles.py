@@ -107,9 +107,9 @@ class ContactFrames:
             raise ValueError("the principal direction u is parallel to the contact: no height field")
         return PlanarFrame(self.p1, ex, ey, ez)
 
-    def profile(self, u, kind: str, params, ends: str = "natural") -> PlanarProfile:
+    def profile(self, u, kind: str, params, ends: str = "natural", end_slopes=(0.0, 0.0)) -> PlanarProfile:
         fr = self.frame(u)
-        return PlanarProfile(fr, float(self.d @ fr.ex), float(self.d @ fr.ey), kind, params, ends)
+        return PlanarProfile(fr, float(self.d @ fr.ex), float(self.d @ fr.ey), kind, params, ends, end_slopes)
 
 
 def control_points(kind: str, params, a: float) -> tuple[np.ndarray, np.ndarray]:
@@ -144,7 +144,8 @@ def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
 
 class CubicPieces:
     """The cubic interpolating spline through a few points (x_i, y_i), natural (y'' = 0) or clamped
-    (y' = 0) at both ends, as per-interval coefficients y = c0 + c1 t + c2 t² + c3 t³, t = x − x_i.
+    (y' = ``slopes`` at the two ends, 0 by default) at both ends, as per-interval coefficients
+    y = c0 + c1 t + c2 t² + c3 t³, t = x − x_i.
 
     It is the spline ``make_interp_spline(x, y, k=3, bc_type=ends)`` builds (tested to agree to
     1e-12 relative; 4e-14 seen), written out because the realiser builds ~10⁴ of them per joint:
@@ -154,7 +155,7 @@ class CubicPieces:
     as an array (``c``: vectorised evaluation).
     """
 
-    def __init__(self, x, y, ends: str = "natural"):
+    def __init__(self, x, y, ends: str = "natural", slopes=(0.0, 0.0)):
         # plain floats and the Thomas algorithm: for 5–6 points numpy's per-call cost dominates
         x, y = [float(v) for v in x], [float(v) for v in y]
         n = len(x) - 1
@@ -165,9 +166,10 @@ class CubicPieces:
         for i in range(1, n):
             sub[i], diag[i], sup[i] = h[i - 1], 2 * (h[i - 1] + h[i]), h[i]
             rhs[i] = 6 * (dy[i] - dy[i - 1])
-        if ends == "clamped":  # y'(x_0) = y'(x_n) = 0
-            diag[0], sup[0], rhs[0] = 2 * h[0], h[0], 6 * dy[0]
-            sub[n], diag[n], rhs[n] = h[-1], 2 * h[-1], -6 * dy[-1]
+        if ends == "clamped":  # y'(x_0) = s0, y'(x_n) = s1
+            s0, s1 = float(slopes[0]), float(slopes[1])
+            diag[0], sup[0], rhs[0] = 2 * h[0], h[0], 6 * (dy[0] - s0)
+            sub[n], diag[n], rhs[n] = h[-1], 2 * h[-1], 6 * (s1 - dy[-1])
         elif ends != "natural":
             raise ValueError(f"unknown end condition {ends!r}")
         for i in range(1, n + 1):  # no pivoting needed: the matrix is diagonally dominant
@@ -242,24 +244,37 @@ class PlanarProfile:
     kind: str
     params: tuple
     ends: str = "natural"  # "natural" | "clamped"
+    #: clamped ends: the offset's slopes g'(0), g'(a) (0: the profile meets the contact line
+    #: tangentially; else it turns off it at a kink, a hook at the contact's end)
+    end_slopes: tuple = (0.0, 0.0)
 
     def __post_init__(self):
         self.params = tuple(float(v) for v in self.params)
+        self.end_slopes = tuple(float(v) for v in self.end_slopes)
+        if self.ends == "natural" and any(self.end_slopes):
+            raise ValueError("end slopes need clamped ends")
         if len(self.params) != len(PARAM_NAMES[self.kind]):
             raise ValueError(f"{self.kind}-type takes {PARAM_NAMES[self.kind]}")
         if self.ends not in ("natural", "clamped"):
             raise ValueError(f"unknown end condition {self.ends!r}")
         self.nodes = control_points(self.kind, self.params, self.a)  # interpolation abscissae, offsets
-        self.pieces = CubicPieces(*self.nodes, ends=self.ends)
+        self.pieces = CubicPieces(*self.nodes, ends=self.ends, slopes=self.end_slopes)
+
+    @property
+    def hooked(self) -> bool:
+        """Its ends turn off the contact line (a kink there)."""
+        return any(self.end_slopes)
 
     @cached_property
     def spline(self) -> BSpline:
         """The offset g as a scipy B-spline (for the exact conversion to OCC)."""
-        return make_interp_spline(*self.nodes, k=3, bc_type=self.ends)
+        bc = ([(1, self.end_slopes[0])], [(1, self.end_slopes[1])]) if self.hooked else self.ends
+        return make_interp_spline(*self.nodes, k=3, bc_type=bc)
 
     @classmethod
-    def from_contact(cls, p1, p2, u, prism_axis, kind: str, params, ends: str = "natural") -> PlanarProfile:
-        return ContactFrames(p1, p2, prism_axis).profile(u, kind, params, ends)
+    def from_contact(cls, p1, p2, u, prism_axis, kind: str, params, ends: str = "natural",
+                     end_slopes=(0.0, 0.0)) -> PlanarProfile:
+        return ContactFrames(p1, p2, prism_axis).profile(u, kind, params, ends, end_slopes)
 
     # --- the curve in the local frame -------------------------------------------------------
     @property

@@ -109,6 +109,13 @@ ESCALATE_DISTANCE = 0.05
 #: ``--tree-family``), whose arm joints missed by 0.002–0.04, 10 were designed (8 in one
 #: iteration) and 13 are with this (all in one iteration); every other bench design is the same
 LONE_MISS_DISTANCE = GOOD_DISTANCE
+#: 2D: a joint that still misses a wrench by more than ESCALATE_DISTANCE on the finer grid (the n/z
+#: families' limit) is searched once more with hooked ends: the profile turns off the contact line
+#: at each end by an angle up to this (a kink there), instead of meeting it tangentially. Beyond the
+#: paper, whose profiles meet the contact line at their ends; found by ``tools/arm_hold_lp.py``: the
+#: scarecrow's hung arm at α 25° is held only through steep normals at the contact's two ends
+HOOK_MAX_DEG = 70.0
+HOOK_SEEDS_DEG = (-45.0, 0.0, 45.0)  # each end's angles on the hooked search's grid
 FACE_WEIGHT = 1e-2
 #: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
 #: ~1/PENALTY, and on the 14-brick 30° tower joints ended at flanks 4.998° from the removal
@@ -548,8 +555,16 @@ class OwnWeight:
 
 
 def planar_profile(ps: PlanarSite, tilt: float, kind: str, params) -> PlanarProfile:
+    """``params``: the kind's, then for a hooked profile the two end angles (radians; the offset's
+    end slopes are their tangents)."""
     u = math.cos(tilt) * ps.normal + math.sin(tilt) * ps.tangent
-    return ps.frames.profile(u, kind, params, ends="clamped")
+    k = len(PARAM_NAMES[kind])
+    if len(params) == k:
+        return ps.frames.profile(u, kind, params, ends="clamped")
+    t1, t2 = params[k:]
+    if max(abs(t1), abs(t2)) > math.radians(HOOK_MAX_DEG) + 1e-12:
+        raise ValueError("end angle beyond the bound")
+    return ps.frames.profile(u, kind, params[:k], ends="clamped", end_slopes=(math.tan(t1), math.tan(t2)))
 
 
 def _profile_samples(profile: PlanarProfile, steps: np.ndarray):
@@ -622,7 +637,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
                    escalate_from: float | None = None, lone: bool = False, keep=None,
-                   keep_only: bool = False, own_weight: OwnWeight | None = None) -> Realisation:
+                   keep_only: bool = False, own_weight: OwnWeight | None = None, hooks: bool = True) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
@@ -634,7 +649,9 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     carries every wrench), else a candidate the search must beat. ``keep_only``: keep it whenever
     it is feasible (a joint the kinematic design took as it is: ``pipeline.FIX_MISSED_JOINTS``).
     ``own_weight``: each candidate's wrenches carry, besides ``wrenches``, the weight its own
-    section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``)."""
+    section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``). ``hooks``: a joint
+    that still misses a wrench on the finer grid may get hooked ends (:data:`HOOK_MAX_DEG`; never
+    with a bend radius to keep, a kink has none)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     w0 = np.array([np.asarray(w, float) for w in wrenches or []]).reshape(-1, 3)
@@ -652,6 +669,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     margin = MARGIN_FRACTION * span if margin is None else margin
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
     radius = min_radius
+    hooks = hooks and radius <= 0
     radius_steps = np.linspace(0.0, 1.0, RADIUS_CHECK_DENSITY * n_samples)
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
     sin_aim = math.sin(math.radians(alpha_deg + ALPHA_AIM_DEG)) if alpha_deg is not None else 0.0
@@ -739,9 +757,13 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         return found[3][4] <= Z_WORTH_DISTANCE or (
             loaded and _worst_wrench_distance(found[3][3], found[3][6], escalate_from) <= GOOD_DISTANCE)
 
-    def best_of_kinds(g, found=None):
+    def best_of_kinds(g, found=None, hooked=False):
         for kind in kinds:  # the simpler n-type first; a z-type only when it does better
-            rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, g, refine, fixed_tilt)
+            rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, g, refine, fixed_tilt, hooked)
+            if hooked and rz is not None and rz[3][5] > FEASIBLE_VIOLATION:
+                # a steep hook's best ends at its bounds, a little violated: polished before it is ranked
+                rz = _polish_feasible(rz, lambda z, penalty, kind=kind: evaluate(kind, z, penalty),
+                                      _scale(kind, rz[2], span, tilt_max))
             if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
                 found = rz
             if good_enough(found):
@@ -765,16 +787,21 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if not settled and lone and escalate_from is not None and found is not None and \
             LONE_MISS_DISTANCE < missed(found) <= ESCALATE_DISTANCE:
         found = best_of_kinds(grid + 2, found)
+    if not settled and hooks and escalate_from is not None and found is not None and \
+            missed(found) > (LONE_MISS_DISTANCE if lone else ESCALATE_DISTANCE):
+        found = best_of_kinds(grid + 1, found, hooked=True)
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     if found[3][5] > POLISH_VIOLATION:
         kind = found[1]
         found = _polish_feasible(found, lambda z, penalty: evaluate(kind, z, penalty),
-                                 np.array([tilt_max] + [span] * (len(found[2]) - 1)))
+                                 _scale(kind, found[2], span, tilt_max))
     v, kind, z, (prof, pts, nrm, rows, dist, viol, carried_wrenches) = found
     if fixed_tilt is not None:
         z = np.concatenate([[fixed_tilt], z[1:]])
     params = dict(zip(PARAM_NAMES[kind], map(float, z[1:])))
+    if prof.hooked:
+        params["end_slope1"], params["end_slope2"] = prof.end_slopes
     params["tilt_deg"] = math.degrees(float(z[0]))
     rz = Realisation(-1, kind, params, prof.frame.ey.copy(), dist, viol <= FEASIBLE_VIOLATION, prof, pts, nrm, rows,
                      evals[0], wrench_miss=_worst_wrench_distance(rows, carried_wrenches, escalate_from or 0.0),
@@ -799,11 +826,17 @@ def _worst_wrench_distance(rows, wrenches, least: float) -> float:
                default=0.0)
 
 
-def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None):
-    """Grid over (tilt, widths, heights), then Nelder–Mead from the ``refine`` best points
-    (the tilt only on the grid's one value when it is fixed). The grid is evaluated as one batch,
-    and the Nelder–Mead searches run in lockstep, each step's points of all of them in one batch
-    (:func:`_in_lockstep`)."""
+def _scale(kind, z, span, tilt_max) -> np.ndarray:
+    """The search's scale of each entry of z = (tilt, the kind's params[, the two end angles])."""
+    k = len(PARAM_NAMES[kind])
+    return np.array([tilt_max] + [span] * k + [math.radians(HOOK_MAX_DEG)] * (len(z) - 1 - k))
+
+
+def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, fixed_tilt=None, hooked=False):
+    """Grid over (tilt, widths, heights[, end angles]), then Nelder–Mead from the ``refine`` best
+    points (the tilt only on the grid's one value when it is fixed). The grid is evaluated as one
+    batch, and the Nelder–Mead searches run in lockstep, each step's points of all of them in one
+    batch (:func:`_in_lockstep`)."""
     n_int = 4 if kind == N_TYPE else 5
     wmax = (span - (n_int - 2) * min_width) / 2
     if wmax <= min_width:
@@ -819,11 +852,14 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
                     cands += [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
                 else:
                     cands += [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
+    if hooked:  # the plain ends (0, 0) were the unhooked search's
+        ends = [(t1, t2) for t1 in np.radians(HOOK_SEEDS_DEG) for t2 in np.radians(HOOK_SEEDS_DEG) if t1 or t2]
+        cands = [c + e for c in cands for e in ends]
     if not cands:
         return None
     zs = [np.array(z) for z in cands]
     best = sorted(((_rank(*vi), vi, z) for vi, z in zip(evaluate_many(kind, zs), zs)), key=lambda b: b[0])[:refine]
-    scale = np.array([tilt_max] + [span] * (len(zs[0]) - 1))
+    scale = _scale(kind, zs[0], span, tilt_max)
 
     def values(ys, lanes):
         return [v for v, _ in evaluate_many(kind, [y * scale for y in ys], lanes=lanes)]

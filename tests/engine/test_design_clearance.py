@@ -1,6 +1,7 @@
 """Clearance for printed/milled cone joints (issue 6, export-step --clearance): B inset by the gap."""
 
 import functools
+import math
 
 import numpy as np
 import pytest
@@ -85,6 +86,29 @@ def test_c1_joint_surface():
     assert c.ok, c.problems
     assert c.distance == pytest.approx(0.1, rel=1e-4)
     assert c.volume_removed == pytest.approx(0.1 * T * p.length(), rel=5e-5)
+
+
+@pytest.mark.parametrize("kind,params,end_slopes", [("n", (2.0, 1.5, 2.0), (math.tan(math.radians(60)), -1.0)),
+                                                     ("z", (1.5, 1.0, 1.2, 1.5), (-1.0, math.tan(math.radians(70))))])
+@pytest.mark.parametrize("side", ["b", "a"])
+def test_hooked_joint_takes_a_clearance_across_its_kinks(kind, params, end_slopes, side):
+    """A hooked joint (its tool kinks at the contact's ends, C⁰ knots there) split as the pipeline
+    splits prisms: thickening its face across the kink failed (OCC: C0 geometry); the face is
+    continued smoothly beyond its ends instead, and either side is inset by the gap."""
+    A, B = S.box((0, 0, -4), (10, T, 4)), S.box((0, 0, 0), (10, T, 5))
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, kind, params, "clamped", end_slopes)
+    res = S.split_prism_union(A, B, p)
+    a, b = (res.part_a, res.part_b) if side == "b" else (res.part_b, res.part_a)
+    (face,) = C.shared_faces(b, a)
+    surf = BRep_Tool.Surface_s(face)
+    assert not surf.IsCNu(1)  # the kinks
+    for gap in (0.1, 0.05):
+        c = C.inset(a, b, gap).check
+        assert c.ok, c.problems
+        assert c.distance == pytest.approx(gap, rel=1e-4)
+        assert c.joint_area == pytest.approx(T * p.length(), rel=2e-5)
+        assert c.overlap_volume < 1e-9
+        assert c.volume_removed == pytest.approx(gap * T * p.length(), rel=0.01)
 
 
 def test_z_type_joint_other_side():

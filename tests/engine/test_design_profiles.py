@@ -260,10 +260,11 @@ def test_z_type_patch_interpolates_and_is_the_closed_form_ridge_and_valley(axis)
         BicubicPatch.z_type([0, 0, 0], X, Y, l1, l2, h1, h2, 2)
 
 
-@pytest.mark.parametrize("ends", ["natural", "clamped"])
+@pytest.mark.parametrize("ends", ["natural", "clamped", "hooked"])
 def test_cubic_pieces_are_scipys_spline_with_exact_extremes(ends):
     """profiles.CubicPieces (the realiser's fast spline) against scipy's make_interp_spline and a
-    PPoly root search for the extremes of y and y', on random nodes (some nearly coincident)."""
+    PPoly root search for the extremes of y and y', on random nodes (some nearly coincident);
+    "hooked": clamped to random end slopes."""
     from scipy.interpolate import PPoly, make_interp_spline
 
     from freecad_cone.design.profiles import CubicPieces
@@ -272,7 +273,13 @@ def test_cubic_pieces_are_scipys_spline_with_exact_extremes(ends):
     for _ in range(200):
         x = np.sort(rng.uniform(0, 10, rng.integers(4, 8)))
         y = rng.normal(size=len(x))
-        sp, cp = make_interp_spline(x, y, k=3, bc_type=ends), CubicPieces(x, y, ends)
+        if ends == "hooked":
+            s0, s1 = rng.normal(scale=2.0, size=2)
+            sp = make_interp_spline(x, y, k=3, bc_type=([(1, s0)], [(1, s1)]))
+            cp = CubicPieces(x, y, "clamped", slopes=(s0, s1))
+            assert cp(x[[0, -1]], 1) == pytest.approx([s0, s1], abs=1e-12)
+        else:
+            sp, cp = make_interp_spline(x, y, k=3, bc_type=ends), CubicPieces(x, y, ends)
         xq = np.linspace(x[0], x[-1], 97)
         for nu in range(3):
             ref = sp(xq, nu)
@@ -288,3 +295,25 @@ def test_cubic_pieces_are_scipys_spline_with_exact_extremes(ends):
             assert lo == pytest.approx(np.min(pp(cand)), abs=1e-12 * scale)
             assert hi == pytest.approx(np.max(pp(cand)), abs=1e-12 * scale)
         assert cp.integral() == pytest.approx(sp.integrate(x[0], x[-1]), rel=1e-11, abs=1e-12)
+
+
+def test_hooked_profile_turns_off_the_contact_line_at_its_ends():
+    """A hooked profile (clamped to end slopes, realize.HOOK_MAX_DEG) still passes through the
+    contact's end points and the control points; its offset leaves them at the given slopes, its
+    B-spline (for OCC) is the same curve; natural ends with slopes are refused."""
+    s0, s1 = math.tan(math.radians(50)), math.tan(math.radians(-30))
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (3.0, 1.5, 3.0), "clamped", (s0, s1))
+    flat = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (3.0, 1.5, 3.0), "clamped")
+    assert p.hooked and not flat.hooked
+    assert p.offset(np.array([0.0, 10.0])) == pytest.approx([0.0, 0.0], abs=1e-12)
+    assert p.offset(np.array([0.0, 10.0]), 1) == pytest.approx([s0, s1], abs=1e-12)
+    assert flat.offset(np.array([0.0, 10.0]), 1) == pytest.approx([0.0, 0.0], abs=1e-12)
+    xn, yn = p.nodes
+    assert p.offset(xn) == pytest.approx(yn, abs=1e-12)
+    xq = np.linspace(0, 10, 41)
+    assert p.spline(xq) == pytest.approx(p.offset(xq), abs=1e-12)
+    assert p.spline(xq, 1) == pytest.approx(p.offset(xq, 1), abs=1e-11)
+    # the end slopes change the curve, not only the ends: 50° up at x = 0 lifts its first stretch
+    assert p.offset(np.array([1.0]))[0] > flat.offset(np.array([1.0]))[0] + 0.3
+    with pytest.raises(ValueError, match="clamped"):
+        PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (3.0, 1.5, 3.0), "natural", (s0, 0.0))

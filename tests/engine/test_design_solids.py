@@ -51,12 +51,15 @@ def _max_edge_tolerance(shape) -> float:
     return worst
 
 
-@pytest.mark.parametrize("kind,params", [("n", (2.0, 1.5, 2.0)), ("n", (0.8, -3.5, 0.8)), ("z", (1.5, 1.0, 1.2, 1.5))])
-def test_prism_split_is_exact_and_keeps_occ_tolerances(kind, params):
+@pytest.mark.parametrize("kind,params,end_slopes", [
+    ("n", (2.0, 1.5, 2.0), (0, 0)), ("n", (0.8, -3.5, 0.8), (0, 0)), ("z", (1.5, 1.0, 1.2, 1.5), (0, 0)),
+    ("n", (2.0, 1.5, 2.0), (math.tan(math.radians(60)), -1.0)),  # hooked ends: a kink at each
+    ("z", (1.5, 1.0, 1.2, 1.5), (-math.tan(math.radians(45)), math.tan(math.radians(70))))])
+def test_prism_split_is_exact_and_keeps_occ_tolerances(kind, params, end_slopes):
     """Two prisms split in their section and swept: volumes to 1e-12 (the 3D split of the same
     boxes by the swept face: the same volumes), edges within OCC's 1e-7, the joint face shared."""
     A, B = boxes()
-    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, kind, params, ends="clamped")
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, kind, params, ends="clamped", end_slopes=end_slopes)
     res = S.split_prism_union(A, B, p)
     chk = S.check_split(res, A, B)
     assert chk.ok, chk.problems
@@ -65,7 +68,9 @@ def test_prism_split_is_exact_and_keeps_occ_tolerances(kind, params):
     assert max(_max_edge_tolerance(res.part_a), _max_edge_tolerance(res.part_b)) < 2e-7
     shared = [f for f in S.sub_shapes(res.part_a, S.TopAbs_FACE)
               if any(f.IsSame(g) for g in S.sub_shapes(res.part_b, S.TopAbs_FACE))]
-    assert len(shared) == 1 and S.area(shared[0]) == pytest.approx(T * p.length(), rel=1e-7)
+    # OCC's adaptive area integration misses more on a hooked face (steep at its ends): 6e-6 seen
+    area_tol = 2e-5 if any(end_slopes) else 1e-7
+    assert len(shared) == 1 and S.area(shared[0]) == pytest.approx(T * p.length(), rel=area_tol)
     tool, _ = S.planar_joint_tool(p, S.fuse(A, B))
     three_d = S.check_split(S.split_union(A, B, tool), A, B)
     assert three_d.volume_a == pytest.approx(chk.volume_a, rel=1e-9)
