@@ -60,11 +60,11 @@ from OCP.BRepGProp import BRepGProp
 from OCP.BRepLib import BRepLib
 from OCP.BRepOffset import BRepOffset_MakeOffset, BRepOffset_Skin
 from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffset, BRepOffsetAPI_MakeOffsetShape
-from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism
 from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_BSplineSurface
 from OCP.GeomAbs import GeomAbs_Arc, GeomAbs_Intersection, GeomAbs_Plane
-from OCP.gp import gp_Pnt, gp_Vec
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
 from OCP.GProp import GProp_GProps
 from OCP.Message import Message_ProgressRange
 from OCP.ShapeCustom import ShapeCustom
@@ -222,7 +222,7 @@ def _extended_face(face, margin: float):
     whole.D1(0.5 * (u0 + u1), 0.5 * (v0 + v1), p, d1u, d1v)
     du = margin / max(d1u.Magnitude(), 1e-12)
     dv = margin / max(d1v.Magnitude(), 1e-12)
-    surf = _smooth_piece(whole, (u0, u1, v0, v1), (du, dv))
+    surf = _smooth_piece(whole, (u0, u1, v0, v1))
     su0, su1, sv0, sv1 = surf.Bounds()
     bounds = (max(u0 - du, su0), min(u1 + du, su1), max(v0 - dv, sv0), min(v1 + dv, sv1))
     if surf is whole and all(abs(a - b) < 1e-12 for a, b in zip(bounds, (u0, u1, v0, v1))):
@@ -231,70 +231,65 @@ def _extended_face(face, margin: float):
     return grown.Reversed() if face.Orientation() == TopAbs_REVERSED else grown
 
 
-def _smooth_piece(surf, uv, grow):
-    """A B-spline surface with C⁰ knots (multiplicity ≥ degree) next to the face's parameter range
-    ``uv``: its piece between them, continued beyond each of those knots by its end span's
-    polynomial for ``grow`` = (du, dv) (the polynomial's own continuation: exact, and C² across the
-    old end); other surfaces as they are. A hooked joint's tool
-    (:func:`.solids.extended_profile_spline`) kinks where the joint face ends: grown across the kink
-    the face cannot be thickened (OCC: ``BRepOffset_C0Geometry``), and a slab that ended at the kink
-    left B touching A at the contact's end (distance 0)."""
-    if not isinstance(surf, Geom_BSplineSurface) or surf.IsURational() or surf.IsVRational():
+def _smooth_piece(surf, uv):
+    """The piece of a B-spline surface between the C⁰ knots (multiplicity ≥ degree) nearest the
+    face's parameter range ``uv`` on either side; other surfaces as they are. A hooked 2D joint's
+    tool turns where the joint face ends (:func:`.solids.extension_ends`): grown across the kink the
+    face cannot be thickened (OCC: ``BRepOffset_C0Geometry``), so its slab ends there and a
+    cylinder covers the kink (:func:`_kink_cylinders`)."""
+    if not isinstance(surf, Geom_BSplineSurface):
         return surf
-    bounds = surf.Bounds()
-    poles = np.array([[[surf.Pole(i, j).X(), surf.Pole(i, j).Y(), surf.Pole(i, j).Z()]
-                       for j in range(1, surf.NbVPoles() + 1)] for i in range(1, surf.NbUPoles() + 1)])
-    axes = []
+    bounds = list(surf.Bounds())
+    cut = list(bounds)
     for d, (n, knot, mult, degree) in enumerate(((surf.NbUKnots(), surf.UKnot, surf.UMultiplicity, surf.UDegree()),
                                                  (surf.NbVKnots(), surf.VKnot, surf.VMultiplicity, surf.VDegree()))):
-        t = np.repeat([knot(i) for i in range(1, n + 1)], [mult(i) for i in range(1, n + 1)])
-        lo_b, hi_b = bounds[2 * d], bounds[2 * d + 1]
-        tol = 1e-9 * max(1.0, hi_b - lo_b)
+        tol = 1e-9 * max(1.0, bounds[2 * d + 1] - bounds[2 * d])
         c0 = [knot(i) for i in range(2, n) if mult(i) >= degree]
-        lo = max([k for k in c0 if k <= uv[2 * d] + tol], default=None)
-        hi = min([k for k in c0 if k >= uv[2 * d + 1] - tol], default=None)
-        axes.append((t, degree, lo, hi))
-    if all(lo is None and hi is None for _, _, lo, hi in axes):
+        cut[2 * d] = max([k for k in c0 if k <= uv[2 * d] + tol], default=bounds[2 * d])
+        cut[2 * d + 1] = min([k for k in c0 if k >= uv[2 * d + 1] - tol], default=bounds[2 * d + 1])
+    if cut == bounds:
         return surf
-    for d, (t, degree, lo, hi) in enumerate(axes):
-        if lo is None and hi is None:
-            continue
-        poles, t = _continued(np.moveaxis(poles, d, 0), t, degree, lo, hi, grow[d])
-        poles = np.moveaxis(poles, 0, d)
-        axes[d] = (t, degree, lo, hi)
-    (tu, du, *_), (tv, dv, *_) = axes
-    return S._bspline_surface(poles, *S._knots_mults(tu), *S._knots_mults(tv), du, dv)
+    piece = surf.Copy()
+    piece.Segment(*cut)
+    return piece
 
 
-def _continued(poles, t, degree, lo, hi, grow):
-    """Poles and knots, along the first axis of ``poles``, of the B-spline cut to [lo, hi] (a None
-    end stays where it is) and continued by ``grow`` beyond each cut end by its end span's
-    polynomial; each spline fitted in a space that holds it exactly, and checked."""
-    from scipy.interpolate import BSpline, make_lsq_spline
+def _kink_edges(face) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The straight edges (end points) along which a curved joint face ends at a kink of its
+    surface: the isolines at C⁰ knots on its boundary (a hooked 2D joint's tool turns there)."""
+    surf = BRep_Tool.Surface_s(face)
+    if not isinstance(surf, Geom_BSplineSurface):
+        return []
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    out = []
+    for in_u, (n, knot, mult, degree, lo, hi) in (
+            (True, (surf.NbUKnots(), surf.UKnot, surf.UMultiplicity, surf.UDegree(), u0, u1)),
+            (False, (surf.NbVKnots(), surf.VKnot, surf.VMultiplicity, surf.VDegree(), v0, v1))):
+        tol = 1e-9 * max(1.0, abs(hi - lo))
+        for i in range(2, n):
+            k = knot(i)
+            if mult(i) < degree or min(abs(k - lo), abs(k - hi)) > tol:
+                continue
+            ends = [surf.Value(k, v) if in_u else surf.Value(v, k) for v in ((v0, v1) if in_u else (u0, u1))]
+            mid = surf.Value(k, 0.5 * (v0 + v1)) if in_u else surf.Value(0.5 * (u0 + u1), k)
+            p0, p1, pm = (np.array([q.X(), q.Y(), q.Z()]) for q in (*ends, mid))
+            length = float(np.linalg.norm(p1 - p0))
+            if length > 0 and np.linalg.norm(pm - 0.5 * (p0 + p1)) <= 1e-9 * max(1.0, length):
+                out.append((p0, p1))
+    return out
 
-    shape = poles.shape[1:]
 
-    def fit(f, knots):
-        br = np.unique(knots)
-        xs = np.concatenate([np.linspace(x0, x1, 2 * degree + 2, endpoint=False) for x0, x1 in zip(br[:-1], br[1:])]
-                            + [[br[-1]]])
-        ys = f(xs).reshape(len(xs), -1)
-        sp = make_lsq_spline(xs, ys, knots, k=degree)
-        err = float(np.max(np.abs(sp(xs) - ys)))
-        if err > 1e-9 * max(1.0, float(np.max(np.abs(ys)))):
-            raise ClearanceError(f"cannot continue a joint face beyond its kink (fit error {err:.3g})")
-        return sp
-
-    a = t[degree] if lo is None else lo
-    b = t[-degree - 1] if hi is None else hi
-    inner = [k for k in t if a < k < b]
-    piece = fit(BSpline(t, poles.reshape(len(poles), -1), degree),
-                np.concatenate([[a] * (degree + 1), inner, [b] * (degree + 1)]))
-    a1, b1 = (a if lo is None else a - grow), (b if hi is None else b + grow)
-    t1 = np.concatenate([[a1] * (degree + 1), [a] if a1 < a else [], inner, [b] if b1 > b else [],
-                         [b1] * (degree + 1)])
-    continued = fit(piece, t1)  # BSpline extrapolates by its end spans' polynomials
-    return continued.c.reshape((len(continued.c),) + shape), t1
+def _kink_cylinders(face, gap: float, margin: float) -> list:
+    """A cylinder of radius ``gap`` around each kink edge of the face (:func:`_kink_edges`). There
+    the other part's wedge (or the inset part's own corner) meets the joint face's end: the slabs
+    alone left B 0.53–0.58 × gap from A at a hooked joint's kink, where B's unshared face goes on."""
+    tools = []
+    for p0, p1 in _kink_edges(face):
+        d = (p1 - p0) / np.linalg.norm(p1 - p0)
+        base = p0 - margin * d
+        ax = gp_Ax2(gp_Pnt(*map(float, base)), gp_Dir(*map(float, d)))
+        tools.append(BRepPrimAPI_MakeCylinder(ax, gap, float(np.linalg.norm(p1 - p0)) + 2 * margin).Shape())
+    return tools
 
 
 def _thicken(face, offset: float):
@@ -407,6 +402,7 @@ def clearance_tools(shape_b, faces, gap: float) -> list:
             tools.append(_layer(f, g, margin, _plane_slab_base(f, shape_b, faces, gap, margin)))
         else:
             tools.append(_layer(f, gap, margin))
+            tools += _kink_cylinders(f, gap, margin)
     return tools
 
 

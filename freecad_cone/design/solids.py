@@ -364,10 +364,9 @@ def split_prism_union(shape_a, shape_b, profile: PlanarProfile, union=None, pad_
 
 def extension_ends(profile: PlanarProfile, union, ext: float, z: float) -> list[tuple[float, float]]:
     """(y', length in x) of the tool's straight lines beyond the contact's two ends: each end's
-    tangent (a hooked end's chord first) for ``ext``, unless that line runs into the union; then a
-    line turned away from the chord (15°, 30° or 45°, either side) that does not; and when every
-    such line runs in, the first that leaves the end outside the union, cut short at half the way
-    to where it enters.
+    tangent for ``ext``, unless that line runs into the union; then a line turned away from the
+    chord (15°, 30° or 45°, either side) that does not; and when every such line runs in, the
+    first that leaves the end outside the union, cut short at half the way to where it enters.
 
     Where one part goes on beyond the contact's end (a block half over the one below, as in a
     running bond) the tangent can run into it: a clamped end's tangent is the chord, and the
@@ -413,10 +412,8 @@ def extension_ends(profile: PlanarProfile, union, ext: float, z: float) -> list[
     out = []
     for x_end, sign in ((0.0, -1.0), (profile.a, 1.0)):
         tangent = float(profile.slope(x_end))
-        # a hooked end continues along the contact line, where the parts' faces are
-        first = [profile.chord_slope] if profile.hooked else []
-        lines = first + [tangent] + [math.tan(chord + d) for k in (15, 30, 45)
-                                     for d in (math.radians(k), -math.radians(k)) if abs(chord + d) < math.radians(80)]
+        lines = [tangent] + [math.tan(chord + d) for k in (15, 30, 45) for d in (math.radians(k), -math.radians(k))
+                             if abs(chord + d) < math.radians(80)]
         reach = []
         for s in lines:
             reach.append(outside_for(x_end, s, sign))

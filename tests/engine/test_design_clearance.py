@@ -88,27 +88,34 @@ def test_c1_joint_surface():
     assert c.volume_removed == pytest.approx(0.1 * T * p.length(), rel=5e-5)
 
 
-@pytest.mark.parametrize("kind,params,end_slopes", [("n", (2.0, 1.5, 2.0), (math.tan(math.radians(60)), -1.0)),
-                                                     ("z", (1.5, 1.0, 1.2, 1.5), (-1.0, math.tan(math.radians(70))))])
+@pytest.mark.parametrize("kind,params,hook", [("n", (2.0, 1.5, 2.0), (60.0, 45.0)),
+                                              ("z", (1.5, 1.0, 1.2, 1.5), (45.0, 70.0))])
+@pytest.mark.parametrize("goes_on", ["a", "b"])
 @pytest.mark.parametrize("side", ["b", "a"])
-def test_hooked_joint_takes_a_clearance_across_its_kinks(kind, params, end_slopes, side):
-    """A hooked joint (its tool kinks at the contact's ends, C⁰ knots there) split as the pipeline
-    splits prisms: thickening its face across the kink failed (OCC: C0 geometry); the face is
-    continued smoothly beyond its ends instead, and either side is inset by the gap."""
-    A, B = S.box((0, 0, -4), (10, T, 4)), S.box((0, 0, 0), (10, T, 5))
-    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, kind, params, "clamped", end_slopes)
+def test_hooked_joint_takes_a_clearance_across_its_kinks(kind, params, hook, goes_on, side):
+    """A hooked joint on a block that goes on beyond both ends of the contact (A below, or B
+    above): the hook's tangent runs into that block, so the split tool turns there
+    (solids.extension_ends), a kink (C⁰ knots) at the joint face's ends. Thickening the face across
+    the kink failed (OCC: C0 geometry), and a slab that ended at the kink left the parts 0.53–0.58 ×
+    gap apart; with the cylinders around the kink edges either side is inset by the gap."""
+    short, long_ = ((0, 0), (10, T)), ((-4, 0), (18, T))
+    (xa, wa), (xb, wb) = (long_, short) if goes_on == "a" else (short, long_)
+    A, B = S.box((xa[0], 0, -4), (wa[0], T, 4)), S.box((xb[0], 0, 0), (wb[0], T, 5))
+    sign = 1.0 if goes_on == "a" else -1.0  # the hook turns into the block that goes on
+    slopes = (sign * math.tan(math.radians(hook[0])), -sign * math.tan(math.radians(hook[1])))
+    p = PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, kind, params, "clamped", slopes)
     res = S.split_prism_union(A, B, p)
     a, b = (res.part_a, res.part_b) if side == "b" else (res.part_b, res.part_a)
     (face,) = C.shared_faces(b, a)
-    surf = BRep_Tool.Surface_s(face)
-    assert not surf.IsCNu(1)  # the kinks
+    assert not BRep_Tool.Surface_s(face).IsCNu(1)  # the kinks
+    assert len(C._kink_edges(face)) == 2
     for gap in (0.1, 0.05):
         c = C.inset(a, b, gap).check
         assert c.ok, c.problems
         assert c.distance == pytest.approx(gap, rel=1e-4)
         assert c.joint_area == pytest.approx(T * p.length(), rel=2e-5)
         assert c.overlap_volume < 1e-9
-        assert c.volume_removed == pytest.approx(gap * T * p.length(), rel=0.01)
+        assert c.volume_removed == pytest.approx(gap * T * p.length(), rel=0.02)
 
 
 def test_z_type_joint_other_side():
