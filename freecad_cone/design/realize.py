@@ -109,13 +109,16 @@ ESCALATE_DISTANCE = 0.05
 #: ``--tree-family``), whose arm joints missed by 0.002–0.04, 10 were designed (8 in one
 #: iteration) and 13 are with this (all in one iteration); every other bench design is the same
 LONE_MISS_DISTANCE = GOOD_DISTANCE
-#: 2D: a joint that still misses a wrench by more than ESCALATE_DISTANCE on the finer grid (the n/z
-#: families' limit) is searched once more with hooked ends: the profile turns off the contact line
-#: at each end by an angle up to this (a kink there), instead of meeting it tangentially. Beyond the
-#: paper, whose profiles meet the contact line at their ends; found by ``tools/arm_hold_lp.py``: the
-#: scarecrow's hung arm at α 25° is held only through steep normals at the contact's two ends
+#: 2D: a joint that still misses a wrench after the finer grids (by more than ESCALATE_DISTANCE; a
+#: lone joint by more than LONE_MISS_DISTANCE) is searched once more with hooked ends: the profile
+#: turns off the contact line at each end by an angle up to this (the split tool kinks there where
+#: it must turn), instead of meeting it tangentially. Beyond the paper, whose profiles meet the
+#: contact line at their ends; found by ``tools/arm_hold_lp.py``: the scarecrow's hung arm at α 25°
+#: is held only through steep normals at the contact's two ends (docs/design.md, "Hooked ends")
 HOOK_MAX_DEG = 70.0
-HOOK_SEEDS_DEG = (-45.0, 0.0, 45.0)  # each end's angles on the hooked search's grid
+#: each end's angles on the hooked search's grid (both ends hooked: 4 pairs). With 0 as well (8
+#: pairs, one end plain) the Tree-like family took 348 s instead of 290 s, 19 of 20 designed either way
+HOOK_SEEDS_DEG = (-45.0, 45.0)
 FACE_WEIGHT = 1e-2
 #: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
 #: ~1/PENALTY, and on the 14-brick 30° tower joints ended at flanks 4.998° from the removal
@@ -852,8 +855,8 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
                     cands += [(t, w1, h, w2) for h in hs if abs(h) > 1e-12]
                 else:
                     cands += [(t, w1, h1, h2, w2) for h1 in hs[::2] for h2 in hs[::2] if abs(h1) + abs(h2) > 1e-12]
-    if hooked:  # the plain ends (0, 0) were the unhooked search's
-        ends = [(t1, t2) for t1 in np.radians(HOOK_SEEDS_DEG) for t2 in np.radians(HOOK_SEEDS_DEG) if t1 or t2]
+    if hooked:
+        ends = [(t1, t2) for t1 in np.radians(HOOK_SEEDS_DEG) for t2 in np.radians(HOOK_SEEDS_DEG)]
         cands = [c + e for c in cands for e in ends]
     if not cands:
         return None
