@@ -116,6 +116,7 @@ LONE_MISS_DISTANCE = GOOD_DISTANCE
 #: contact line at their ends; found by ``tools/arm_hold_lp.py``: the scarecrow's hung arm at α 25°
 #: is held only through steep normals at the contact's two ends (docs/design.md, "Hooked ends")
 HOOK_MAX_DEG = 70.0
+HOOKED_ENDS = True  # the default of ``realise_planar(hooks=)``
 #: each end's angles on the hooked search's grid (both ends hooked: 4 pairs). With 0 as well (8
 #: pairs, one end plain) the Tree-like family took 348 s instead of 290 s, 19 of 20 designed either way
 HOOK_SEEDS_DEG = (-45.0, 45.0)
@@ -640,7 +641,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
                    escalate_from: float | None = None, lone: bool = False, keep=None,
-                   keep_only: bool = False, own_weight: OwnWeight | None = None, hooks: bool = True) -> Realisation:
+                   keep_only: bool = False, own_weight: OwnWeight | None = None, hooks: bool | None = None) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
@@ -672,7 +673,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     margin = MARGIN_FRACTION * span if margin is None else margin
     min_width = MIN_WIDTH_FRACTION * span if min_width is None else min_width
     radius = min_radius
-    hooks = hooks and radius <= 0
+    hooks = (HOOKED_ENDS if hooks is None else hooks) and radius <= 0
     radius_steps = np.linspace(0.0, 1.0, RADIUS_CHECK_DENSITY * n_samples)
     sin_a = math.sin(math.radians(alpha_deg)) if alpha_deg is not None else 0.0
     sin_aim = math.sin(math.radians(alpha_deg + ALPHA_AIM_DEG)) if alpha_deg is not None else 0.0
