@@ -641,7 +641,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    min_width: float | None = None, max_tilt_deg: float = MAX_TILT_DEG, grid: int = 2,
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
                    escalate_from: float | None = None, lone: bool = False, keep=None,
-                   keep_only: bool = False, own_weight: OwnWeight | None = None, hooks: bool | None = None) -> Realisation:
+                   keep_only: bool = False, own_weight: OwnWeight | None = None,
+                   hooks: bool | None = None) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
