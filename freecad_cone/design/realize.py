@@ -654,9 +654,9 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     carries every wrench), else a candidate the search must beat. ``keep_only``: keep it whenever
     it is feasible (a joint the kinematic design took as it is: ``pipeline.FIX_MISSED_JOINTS``).
     ``own_weight``: each candidate's wrenches carry, besides ``wrenches``, the weight its own
-    section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``). ``hooks``: a joint
-    that still misses a wrench on the finer grid may get hooked ends (:data:`HOOK_MAX_DEG`; never
-    with a bend radius to keep, a kink has none)."""
+    section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``). ``hooks`` (default
+    :data:`HOOKED_ENDS`): a joint that still misses a wrench after the finer grids may get hooked
+    ends (:data:`HOOK_MAX_DEG`; never with a bend radius to keep, a kink has none)."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     w0 = np.array([np.asarray(w, float) for w in wrenches or []]).reshape(-1, 3)
