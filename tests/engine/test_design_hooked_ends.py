@@ -3,8 +3,6 @@ at its ends, searched when a joint still misses its wrench after the finer grids
 
 import math
 
-import pytest
-
 from freecad_cone.design import realize as R
 from freecad_cone.design import samples as DS
 from freecad_cone.design.pipeline import design_assembly
