@@ -529,9 +529,13 @@ def test_a_joint_that_missed_its_load_is_taken_as_it_is_in_the_next_kinematic_de
     its kinematic design balances and the solids are in equilibrium. With the paper's relaxation
     (V̄ ⊇ each realised cone that missed its V̄) the second kinematic design finds no equilibrium
     and neither do the solids. (Until session 19 this was the 19 mm branches; with the solids'
-    masses integrated exactly, the paper's relaxation designs that size too.)"""
+    masses integrated exactly, the paper's relaxation designs that size too.) Without hooked ends:
+    with them this size is designed in one iteration (docs/design.md, "Hooked ends")."""
     import freecad_cone.design.pipeline as P
+    import freecad_cone.design.realize as R
     from freecad_cone.design.kinematic import ENERGY_TOL
+
+    monkeypatch.setattr(R, "HOOKED_ENDS", False)
 
     shapes = prisms_from_polygons(DS.tree(arm=31.0), 10.0)
     r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)
