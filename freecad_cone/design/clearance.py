@@ -241,10 +241,8 @@ def _smooth_piece(surf, uv):
         return surf
     bounds = list(surf.Bounds())
     cut = list(bounds)
-    for d, (n, knot, mult, degree) in enumerate(((surf.NbUKnots(), surf.UKnot, surf.UMultiplicity, surf.UDegree()),
-                                                 (surf.NbVKnots(), surf.VKnot, surf.VMultiplicity, surf.VDegree()))):
+    for d, c0 in enumerate(_c0_knots(surf)):
         tol = 1e-9 * max(1.0, bounds[2 * d + 1] - bounds[2 * d])
-        c0 = [knot(i) for i in range(2, n) if mult(i) >= degree]
         cut[2 * d] = max([k for k in c0 if k <= uv[2 * d] + tol], default=bounds[2 * d])
         cut[2 * d + 1] = min([k for k in c0 if k >= uv[2 * d + 1] - tol], default=bounds[2 * d + 1])
     if cut == bounds:
@@ -252,6 +250,12 @@ def _smooth_piece(surf, uv):
     piece = surf.Copy()
     piece.Segment(*cut)
     return piece
+
+
+def _c0_knots(surf) -> tuple[list[float], list[float]]:
+    """A B-spline surface's interior knots in u and in v where it is only C⁰ (multiplicity ≥ degree)."""
+    return ([surf.UKnot(i) for i in range(2, surf.NbUKnots()) if surf.UMultiplicity(i) >= surf.UDegree()],
+            [surf.VKnot(i) for i in range(2, surf.NbVKnots()) if surf.VMultiplicity(i) >= surf.VDegree()])
 
 
 def _kink_edges(face) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -262,13 +266,10 @@ def _kink_edges(face) -> list[tuple[np.ndarray, np.ndarray]]:
         return []
     u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
     out = []
-    for in_u, (n, knot, mult, degree, lo, hi) in (
-            (True, (surf.NbUKnots(), surf.UKnot, surf.UMultiplicity, surf.UDegree(), u0, u1)),
-            (False, (surf.NbVKnots(), surf.VKnot, surf.VMultiplicity, surf.VDegree(), v0, v1))):
+    for in_u, c0, lo, hi in zip((True, False), _c0_knots(surf), (u0, v0), (u1, v1)):
         tol = 1e-9 * max(1.0, abs(hi - lo))
-        for i in range(2, n):
-            k = knot(i)
-            if mult(i) < degree or min(abs(k - lo), abs(k - hi)) > tol:
+        for k in c0:
+            if min(abs(k - lo), abs(k - hi)) > tol:
                 continue
             ends = [surf.Value(k, v) if in_u else surf.Value(v, k) for v in ((v0, v1) if in_u else (u0, u1))]
             mid = surf.Value(k, 0.5 * (v0 + v1)) if in_u else surf.Value(0.5 * (u0 + u1), k)

@@ -762,13 +762,16 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         return found[3][4] <= Z_WORTH_DISTANCE or (
             loaded and _worst_wrench_distance(found[3][3], found[3][6], escalate_from) <= GOOD_DISTANCE)
 
+    def polished(found):
+        kind = found[1]
+        return _polish_feasible(found, lambda z, penalty: evaluate(kind, z, penalty),
+                                _scale(kind, found[2], span, tilt_max))
+
     def best_of_kinds(g, found=None, hooked=False):
         for kind in kinds:  # the simpler n-type first; a z-type only when it does better
             rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, g, refine, fixed_tilt, hooked)
             if hooked and rz is not None and rz[3][5] > FEASIBLE_VIOLATION:
-                # a steep hook's best ends at its bounds, a little violated: polished before it is ranked
-                rz = _polish_feasible(rz, lambda z, penalty, kind=kind: evaluate(kind, z, penalty),
-                                      _scale(kind, rz[2], span, tilt_max))
+                rz = polished(rz)  # a steep hook's best ends at its bounds, a little violated
             if rz is not None and (found is None or _rank(rz[0], rz[3]) < _rank(found[0], found[3])):
                 found = rz
             if good_enough(found):
@@ -798,9 +801,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     if found[3][5] > POLISH_VIOLATION:
-        kind = found[1]
-        found = _polish_feasible(found, lambda z, penalty: evaluate(kind, z, penalty),
-                                 _scale(kind, found[2], span, tilt_max))
+        found = polished(found)
     v, kind, z, (prof, pts, nrm, rows, dist, viol, carried_wrenches) = found
     if fixed_tilt is not None:
         z = np.concatenate([[fixed_tilt], z[1:]])
