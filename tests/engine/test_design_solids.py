@@ -53,7 +53,7 @@ def _max_edge_tolerance(shape) -> float:
 
 @pytest.mark.parametrize("kind,params,end_slopes", [
     ("n", (2.0, 1.5, 2.0), (0, 0)), ("n", (0.8, -3.5, 0.8), (0, 0)), ("z", (1.5, 1.0, 1.2, 1.5), (0, 0)),
-    ("n", (2.0, 1.5, 2.0), (math.tan(math.radians(60)), -1.0)),  # hooked ends: a kink at each
+    ("n", (2.0, 1.5, 2.0), (math.tan(math.radians(60)), -1.0)),  # hooked ends (steep, no kink here)
     ("z", (1.5, 1.0, 1.2, 1.5), (-math.tan(math.radians(45)), math.tan(math.radians(70))))])
 def test_prism_split_is_exact_and_keeps_occ_tolerances(kind, params, end_slopes):
     """Two prisms split in their section and swept: volumes to 1e-12 (the 3D split of the same
