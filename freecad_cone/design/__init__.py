@@ -20,6 +20,7 @@ from .joint_cone import JointCone, patch_exact_half_angle, patch_joint_cone, pla
 from .profiles import (
     N_TYPE,
     PARAM_NAMES,
+    S_TYPE,
     Z_TYPE,
     BicubicPatch,
     PlanarFrame,
@@ -32,7 +33,8 @@ from .profiles import (
 )
 
 __all__ = [
-    "N_TYPE", "PARAM_NAMES", "Z_TYPE", "BicubicPatch", "JointCone", "PlanarFrame", "PlanarProfile", "SoundnessLimits",
+    "N_TYPE", "PARAM_NAMES", "S_TYPE", "Z_TYPE", "BicubicPatch", "JointCone", "PlanarFrame", "PlanarProfile",
+    "SoundnessLimits",
     "inscribed_rectangle", "inset_rectangle", "param_bounds", "patch_exact_half_angle", "patch_joint_cone",
     "planar_exact_cone", "planar_joint_cone", "soundness",
 ]

@@ -58,7 +58,7 @@ from .kinematic import (
     push_apart_case,
     tilted_gravities,
 )
-from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE
+from .profiles import N_TYPE, PARAM_NAMES, S_TYPE, Z_TYPE
 from .realize import (
     GOOD_DISTANCE,
     MARGIN_FRACTION,
@@ -400,8 +400,8 @@ def _patch_site(site: JointSite, union, spacing, shape_a, shape_b) -> PatchSite:
 
 
 def _kinds(joint_type: str):
-    if joint_type == "auto":
-        return (N_TYPE, Z_TYPE)
+    if joint_type == "auto":  # the s-type only where the n- and z-types (hooked too) miss a load
+        return (N_TYPE, Z_TYPE, S_TYPE)
     if joint_type in (N_TYPE, Z_TYPE):
         return (joint_type,)
     raise ModelError(f"unknown joint type '{joint_type}' (use n, z or auto)")

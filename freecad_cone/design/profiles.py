@@ -14,7 +14,10 @@ contact line tangentially, so the split tool can continue along that line; the d
 * n-type, params (w1, h, w2): q = (w1, 0), ((w1 + a − w2)/2, h), (a − w2, 0) — a bump of height h
   (h > 0: a tenon of part A entering part B; h < 0 the reverse);
 * z-type, params (w1, h1, h2, w2): with s = (a − w1 − w2)/3, q = (w1, 0), (w1 + s, h1),
-  (w1 + 2s, −h2), (a − w2, 0) — two opposite n-type bumps.
+  (w1 + 2s, −h2), (a − w2, 0) — two opposite n-type bumps;
+* s-type (our extension, not the paper's), params (h1, …, h5): q = (k·a/6, h_k), k = 1…5 — a
+  free spline over evenly spaced nodes, for a joint neither of the paper's families can make carry
+  its load (docs/design.md, "Free-form joints"). The realiser gives it hooked ends (below).
 
 The spline is evaluated from its per-interval cubic coefficients (:class:`CubicPieces`) and
 converted on demand into a scipy B-spline (knots, coefficients), which converts exactly into an
@@ -47,7 +50,10 @@ from scipy.optimize import minimize
 
 N_TYPE = "n"
 Z_TYPE = "z"
-PARAM_NAMES = {N_TYPE: ("w1", "h", "w2"), Z_TYPE: ("w1", "h1", "h2", "w2")}
+S_TYPE = "s"
+S_NODES = 5  # the s-type's interior nodes
+PARAM_NAMES = {N_TYPE: ("w1", "h", "w2"), Z_TYPE: ("w1", "h1", "h2", "w2"),
+               S_TYPE: tuple(f"h{k + 1}" for k in range(S_NODES))}
 
 
 def _cross(a, b) -> np.ndarray:
@@ -124,6 +130,11 @@ def control_points(kind: str, params, a: float) -> tuple[np.ndarray, np.ndarray]
         s = (a - w1 - w2) / 3.0
         xs = [0.0, w1, w1 + s, w1 + 2 * s, a - w2, a]
         hs = [0.0, 0.0, h1, -h2, 0.0, 0.0]
+    elif kind == S_TYPE:
+        if len(p) != S_NODES:
+            raise ValueError(f"s-type takes {S_NODES} heights")
+        xs = [a * k / (S_NODES + 1) for k in range(S_NODES + 2)]
+        hs = [0.0, *p, 0.0]
     else:
         raise ValueError(f"unknown joint type {kind!r}")
     if any(x1 - x0 <= 1e-12 * a for x0, x1 in zip(xs, xs[1:])):
@@ -391,9 +402,13 @@ def param_bounds(kind: str, a: float, limits: SoundnessLimits) -> list[tuple[flo
     The box is necessary, not sufficient: the spline overshoots its control points, so also
     check :func:`soundness` (exact) — e.g. as a constraint of the realisation optimiser.
     """
+    hmax = max(0.0, min(limits.below, limits.above) - limits.margin)
+    if kind == S_TYPE:
+        if a / (S_NODES + 1) < limits.min_width:
+            raise ValueError("contact too short for a joint of this type")
+        return [(-hmax, hmax)] * S_NODES
     n_int = 4 if kind == N_TYPE else 5
     wmax = a - (n_int - 1) * limits.min_width
-    hmax = max(0.0, min(limits.below, limits.above) - limits.margin)
     if wmax <= limits.min_width:
         raise ValueError("contact too short for a joint of this type")
     if kind == N_TYPE:
@@ -675,8 +690,12 @@ def inset_rectangle(corner, e1, e2, l1: float, l2: float, margin: float):
 def tenon_segments(kind: str, params, a: float) -> list[tuple[float, float, float]]:
     """A profile's bumps as rectangles (x0, x1, height) for its tilted mortise-and-tenon variant
     (MOCCA Fig. 16d): n-type one tenon over [w1, a − w2]; z-type a tenon and a mortise, split
-    at the middle of [w1, a − w2]."""
+    at the middle of [w1, a − w2]; s-type a step of height h_k over each node's cell (the node
+    ± half the nodes' spacing)."""
     p = [float(v) for v in params]
+    if kind == S_TYPE:
+        step = a / (S_NODES + 1)
+        return [((k + 0.5) * step, (k + 1.5) * step, h) for k, h in enumerate(p)]
     if kind == N_TYPE:
         w1, h, w2 = p
         return [(w1, a - w2, h)]

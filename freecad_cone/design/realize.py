@@ -45,7 +45,17 @@ from ..motion.equilibrium import StaticSystem
 from .boundary import SurfaceSide, same_point_tolerance
 from .cone_projection import ConeDistances
 from .kinematic import SiteCone
-from .profiles import N_TYPE, PARAM_NAMES, Z_TYPE, BicubicPatch, ContactFrames, PlanarProfile, inscribed_rectangle
+from .profiles import (
+    N_TYPE,
+    PARAM_NAMES,
+    S_NODES,
+    S_TYPE,
+    Z_TYPE,
+    BicubicPatch,
+    ContactFrames,
+    PlanarProfile,
+    inscribed_rectangle,
+)
 
 MAX_TILT_DEG = 75.0
 MARGIN_FRACTION = 0.08  # of the contact's span
@@ -120,6 +130,16 @@ HOOKED_ENDS = True  # the default of ``realise_planar(hooks=)``
 #: each end's angles on the hooked search's grid (both ends hooked: 4 pairs). With 0 as well (8
 #: pairs, one end plain) the Tree-like family took 348 s instead of 290 s, 19 of 20 designed either way
 HOOK_SEEDS_DEG = (-45.0, 45.0)
+#: 2D: a joint that still misses a wrench after the hooked search (same thresholds) is searched once
+#: more in the s-type family (a free spline over :data:`~.profiles.S_NODES` evenly spaced nodes,
+#: hooked ends when hooks are allowed; our extension): random candidates in the parameter box, then
+#: L-BFGS-B (forward-difference gradients, each one batch) from the best of them in turn, at most
+#: FREE_STARTS, until one is good enough. The n/z families, hooked, cannot hold the scarecrow's arms
+#: at α 25°; this family does (docs/design.md, "Free-form joints")
+FREE_FORM = True  # the default of ``realise_planar(free_form=)``, with S_TYPE among its kinds
+FREE_CANDIDATES = 1600
+FREE_STARTS = 8
+FREE_STEP = 1e-6  # the forward differences' step, in the box's units (each parameter's range is 2)
 FACE_WEIGHT = 1e-2
 #: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
 #: ~1/PENALTY, and on the 14-brick 30° tower joints ended at flanks 4.998° from the removal
@@ -140,7 +160,7 @@ def _sharpness(normals, e, u) -> float:
 @dataclass
 class Realisation:
     site_index: int
-    kind: str  # "n" | "z" | "patch-n" | "patch-z"
+    kind: str  # "n" | "z" | "s" | "patch-n" | "patch-z"
     params: dict
     u: np.ndarray
     distance: float  # Σ_k dist (Eq. 18) at the optimum
@@ -642,7 +662,7 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
                    refine: int = 2, wrenches=None, min_radius: float = MIN_RADIUS, fixed_u=None,
                    escalate_from: float | None = None, lone: bool = False, keep=None,
                    keep_only: bool = False, own_weight: OwnWeight | None = None,
-                   hooks: bool | None = None) -> Realisation:
+                   hooks: bool | None = None, free_form: bool | None = None) -> Realisation:
     """``fixed_u``: the principal direction another joint between the same two parts already has
     (Fig. 8: one u for all of them), instead of searching the tilt. ``escalate_from``: search a
     finer grid when the best joint still misses a wrench at least this large (norm;
@@ -656,7 +676,10 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     ``own_weight``: each candidate's wrenches carry, besides ``wrenches``, the weight its own
     section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``). ``hooks`` (default
     :data:`HOOKED_ENDS`): a joint that still misses a wrench after the finer grids may get hooked
-    ends (:data:`HOOK_MAX_DEG`; never with a bend radius to keep, a kink has none)."""
+    ends (:data:`HOOK_MAX_DEG`; never with a bend radius to keep, a kink has none). ``free_form``
+    (default :data:`FREE_FORM`): with :data:`~.profiles.S_TYPE` among ``kinds``, a joint that
+    still misses a wrench after that is searched in the s-type family (:func:`_search_free`); with
+    ``kinds`` the s-type alone, it is the only search."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
     w0 = np.array([np.asarray(w, float) for w in wrenches or []]).reshape(-1, 3)
@@ -767,8 +790,11 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         return _polish_feasible(found, lambda z, penalty: evaluate(kind, z, penalty),
                                 _scale(kind, found[2], span, tilt_max))
 
+    grid_kinds = [k for k in kinds if k != S_TYPE]
+    free_form = (FREE_FORM if free_form is None else free_form) and S_TYPE in kinds
+
     def best_of_kinds(g, found=None, hooked=False):
-        for kind in kinds:  # the simpler n-type first; a z-type only when it does better
+        for kind in grid_kinds:  # the simpler n-type first; a z-type only when it does better
             rz = _search(kind, evaluate_many, span, min_width, tilt_max, hmax, g, refine, fixed_tilt, hooked)
             if hooked and rz is not None and rz[3][5] > FEASIBLE_VIOLATION:
                 rz = polished(rz)  # a steep hook's best ends at its bounds, a little violated
@@ -798,6 +824,13 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if not settled and hooks and escalate_from is not None and found is not None and \
             missed(found) > (LONE_MISS_DISTANCE if lone else ESCALATE_DISTANCE):
         found = best_of_kinds(grid + 1, found, hooked=True)
+    if not settled and free_form and (found is None or escalate_from is not None and
+                                      missed(found) > (LONE_MISS_DISTANCE if lone else ESCALATE_DISTANCE)):
+        free = _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooks, good_enough)
+        if free is not None and free[3][5] > FEASIBLE_VIOLATION:
+            free = polished(free)
+        if free is not None and (found is None or _rank(free[0], free[3]) < _rank(found[0], found[3])):
+            found = free
     if found is None:
         raise ValueError(f"contact {span:.3g} mm long: too short for a joint with margin {margin:.3g}")
     if found[3][5] > POLISH_VIOLATION:
@@ -881,6 +914,46 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
             zz, v, info2 = z, val, info
         results.append((v, kind, zz, info2))
     return min(results, key=lambda r: _rank(r[0], r[3]))
+
+
+def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooked, good_enough):
+    """The s-type's search (:data:`FREE_FORM`): z = (tilt, h1…h5[, two end angles]) in the box
+    ±(tilt_max, hmax, HOOK_MAX_DEG), :data:`FREE_CANDIDATES` random points of it (one batch, a
+    fixed seed: the design is deterministic), then L-BFGS-B from the best in turn until a result is
+    ``good_enough``, at most :data:`FREE_STARTS`. Nelder–Mead, the n/z families' search, stalls in
+    these 8 dimensions (session 23: random starts reached wrench distances of 0.02–0.08 on the
+    scarecrow's arm, L-BFGS-B 0 from 3 of 8). None when the nodes would be closer than
+    ``min_width``."""
+    if span / (S_NODES + 1) < min_width:
+        return None
+    hook = math.radians(HOOK_MAX_DEG) * (1 - 1e-9)
+    box = np.array([tilt_max] + [max(hmax, 1e-9)] * S_NODES + ([hook] * 2 if hooked else []))
+    lo, hi = -np.ones(len(box)), np.ones(len(box))
+    if fixed_tilt is not None:  # not searched (evaluate_many uses the fixed one)
+        lo[0] = hi[0] = 0.0
+
+    def values(ys):
+        return np.array([min(v, 1e12) for v, _ in evaluate_many(S_TYPE, [y * box for y in ys])])
+
+    def value_and_gradient(y):
+        v = values(np.vstack([y, y + FREE_STEP * np.eye(len(y))]))
+        return v[0], (v[1:] - v[0]) / FREE_STEP
+
+    seeds = np.random.default_rng(0).uniform(-1.0, 1.0, (FREE_CANDIDATES, len(box)))
+    seeds[:, 0] = np.clip(seeds[:, 0], lo[0], hi[0])
+    ranked = sorted(zip(evaluate_many(S_TYPE, [y * box for y in seeds]), seeds), key=lambda r: _rank(*r[0]))
+    best = None
+    for _, y0 in ranked[:FREE_STARTS]:
+        res = minimize(value_and_gradient, y0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi)))
+        v, info = evaluate_many(S_TYPE, [res.x * box])[0]
+        if info is None:
+            continue
+        found = (v, S_TYPE, res.x * box, info)
+        if best is None or _rank(v, info) < _rank(best[0], best[3]):
+            best = found
+        if good_enough(found):
+            break
+    return best
 
 
 def _nelder_mead(x0, xatol: float, fatol: float, maxiter: int, stall=None):

@@ -13,7 +13,9 @@ def test_hooked_ends_bring_the_scarecrows_arms_near_their_wrench_at_alpha_25(mon
     """The 3-joint scarecrow at α 25°, one iteration: each arm hangs on one side contact, which
     no profile tangent to the contact holds (tools/arm_hold_lp.py). Both arm joints are hooked,
     feasible, within the end-angle bound and miss their wrench by less than the plain families do;
-    the relative energy of the designed solids falls by more than 10×."""
+    the relative energy of the designed solids falls by more than 10×. (Without the s-type,
+    which holds them: test_design_free_form.py.)"""
+    monkeypatch.setattr(R, "FREE_FORM", False)
     shapes = prisms_from_polygons(DS.scarecrow(), 10.0)
     r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=25.0, max_iterations=1, workers=2)
     arms = [j for j in r.joints if j.site.part_b.startswith("arm") or j.site.part_a.startswith("arm")]

@@ -103,14 +103,15 @@ def test_the_tree_with_22_mm_branches_is_designed_when_the_arms_joints_carry_the
     """Iteration 2 searches each lone arm's joint for the wrench it leaves the arm (the kinematic
     masses are iteration 1's solids; a candidate's section is counted against the one they hold):
     the solids are in equilibrium. Searched for the kinematic wrench alone, the same kinematic
-    designs give solids that are not. (Without hooked ends: with them, arms hooked at their ends
-    carry the wrench either way.)"""
+    designs give solids that are not. (Without hooked ends or the s-type: with them, arms hooked at
+    their ends carry the wrench either way.)"""
     import freecad_cone.design.pipeline as P
     import freecad_cone.design.realize as R
     from freecad_cone.design import samples as DS
     from freecad_cone.design.pipeline import design_assembly
 
     monkeypatch.setattr(R, "HOOKED_ENDS", False)
+    monkeypatch.setattr(R, "FREE_FORM", False)
 
     shapes = prisms_from_polygons(DS.tree(branch=22.0), 10.0)
     r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)

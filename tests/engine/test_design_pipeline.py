@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 from scipy.optimize import nnls
+from solids_check import assert_solids_sound as _assert_solids_sound
 
 from freecad_cone.design import samples as DS
 from freecad_cone.design.kinematic import KinematicDesign, load_cases
@@ -396,17 +397,6 @@ def test_ten_part_stack_is_designed_into_equilibrium():
     assert all(is_valid(s) for s in after.values())
 
 
-def _assert_solids_sound(r, shapes):
-    """The design's parts (new or kept): valid, the total volume conserved to 1e-6, no overlap."""
-    before = sum(volume(getattr(s, "wrapped", s)) for _, s in shapes)
-    after = {n: r.parts.get(n, getattr(s, "wrapped", s)) for n, s in shapes}
-    assert abs(sum(volume(s) for s in after.values()) - before) <= 1e-6 * before
-    assert all(is_valid(s) for s in after.values())
-    parts = list(after.values())
-    worst = max(common_volume(a, b) for i, a in enumerate(parts) for b in parts[i + 1:])
-    assert worst < 1e-9 * before / len(parts)
-
-
 def test_bonded_tower_with_side_contacts_is_designed_into_equilibrium():
     """Three courses of two bricks in running bond leaning 30 degrees (11 contacts, four of them
     between bricks of one course): not in equilibrium with planar contacts; after the design in
@@ -529,13 +519,14 @@ def test_a_joint_that_missed_its_load_is_taken_as_it_is_in_the_next_kinematic_de
     its kinematic design balances and the solids are in equilibrium. With the paper's relaxation
     (V̄ ⊇ each realised cone that missed its V̄) the second kinematic design finds no equilibrium
     and neither do the solids. (Until session 19 this was the 19 mm branches; with the solids'
-    masses integrated exactly, the paper's relaxation designs that size too.) Without hooked ends:
-    with them this size is designed in one iteration (docs/design.md, "Hooked ends")."""
+    masses integrated exactly, the paper's relaxation designs that size too.) Without hooked ends
+    or the s-type: with them this size is designed in one iteration (docs/design.md, "Hooked ends")."""
     import freecad_cone.design.pipeline as P
     import freecad_cone.design.realize as R
     from freecad_cone.design.kinematic import ENERGY_TOL
 
     monkeypatch.setattr(R, "HOOKED_ENDS", False)
+    monkeypatch.setattr(R, "FREE_FORM", False)
 
     shapes = prisms_from_polygons(DS.tree(arm=31.0), 10.0)
     r = design_assembly(shapes=shapes, grounded=["base"], alpha_deg=10.0, max_iterations=2, workers=2)

@@ -317,3 +317,37 @@ def test_hooked_profile_turns_off_the_contact_line_at_its_ends():
     assert p.offset(np.array([1.0]))[0] > flat.offset(np.array([1.0]))[0] + 0.3
     with pytest.raises(ValueError, match="clamped"):
         PlanarProfile.from_contact([0, 0, 0], [10, 0, 0], Z, Y, "n", (3.0, 1.5, 3.0), "natural", (s0, 0.0))
+
+
+def test_s_type_is_a_free_spline_over_evenly_spaced_nodes():
+    """The s-type (our extension): the clamped, possibly hooked spline through (0, 0), (k·a/6, h_k)
+    and (a, 0) — scipy's make_interp_spline through those points —, its bounds and soundness, and
+    its mortise-and-tenon steps (one per node's cell, tiling the nodes' span)."""
+    from scipy.interpolate import make_interp_spline
+
+    from freecad_cone.design.profiles import S_NODES, S_TYPE, tenon_segments
+
+    hs = (0.5, 1.8, -0.7, 2.2, 0.9)
+    s0, s1 = 0.8, -1.3
+    p = PlanarProfile.from_contact([0, 0, 0], [12, 0, 0], Z, Y, S_TYPE, hs, "clamped", (s0, s1))
+    xs = np.linspace(0, 12, S_NODES + 2)
+    assert np.array_equal(p.nodes[0], xs) and p.nodes[1] == pytest.approx([0, *hs, 0], abs=0)
+    ref = make_interp_spline(xs, [0, *hs, 0], k=3, bc_type=([(1, s0)], [(1, s1)]))
+    xq = np.linspace(0, 12, 97)
+    assert p.offset(xq) == pytest.approx(ref(xq), abs=1e-12)
+    assert p.offset(xq, 1) == pytest.approx(ref(xq, 1), abs=1e-11)
+    lo, hi = p.offset_range()
+    dense = ref(np.linspace(0, 12, 20001))
+    assert lo == pytest.approx(dense.min(), abs=1e-7) and hi == pytest.approx(dense.max(), abs=1e-7)
+    assert hi > max(hs)  # the spline overshoots its highest node
+    lim = SoundnessLimits(below=3.0, above=2.5, margin=0.5, min_width=1.0)
+    assert param_bounds(S_TYPE, 12.0, lim) == [(-2.0, 2.0)] * S_NODES
+    assert any("rises" in r for r in soundness(p, lim))
+    with pytest.raises(ValueError, match="too short"):
+        param_bounds(S_TYPE, 5.0, lim)  # nodes 5/6 mm apart, closer than 1 mm
+    steps = tenon_segments(S_TYPE, hs, 12.0)
+    assert [h for _, _, h in steps] == list(hs)
+    assert steps[0][0] == pytest.approx(1.0) and steps[-1][1] == pytest.approx(11.0)
+    assert all(b[0] == pytest.approx(a[1]) for a, b in zip(steps, steps[1:]))
+    with pytest.raises(ValueError, match="heights"):
+        control_points(S_TYPE, hs[:4], 12.0)
