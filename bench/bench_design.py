@@ -13,7 +13,8 @@ own geometry: 7 parts, 10 contacts, α 10° as in MOCCA's Tree) and a 3D assembl
 size (``samples.horse_like``, boxes: 13 parts on a ground slab, 15 contacts). Our Stack is 9
 blocks + base (the paper's has 10 parts). Our Scarecrow (``samples.scarecrow``) has 4 parts as
 MOCCA's but 3 joints (its 5): each arm hangs on the post alone, and at MOCCA's α = 25° no n- or
-z-type joint holds it (docs/design.md, session 16); it is designed at α = 10° too. The
+z-type joint holds it, hooked or not; the s-type (a free spline, docs/design.md "Free-form joints",
+session 23) does. It is designed at α = 10° too. The
 shouldered scarecrow (``samples.shouldered_scarecrow``) has MOCCA's counts, 4 parts and 5 joints:
 each arm rests on a shoulder of the post and against its neck (two contacts of one pair, Fig. 8).
 """
@@ -53,7 +54,7 @@ def cases(quick: bool, sphere: bool = False, paper_size: bool = False):
         yield f"leaning tower {t}", DS.leaning_tower(6, t), "base", 5.0
     yield "stack", DS.stack(), "base", None
     yield "scarecrow α 10", DS.scarecrow(), "base", 10.0
-    yield "scarecrow α 25", DS.scarecrow(), "base", 25.0  # MOCCA's α (Fig. 15): not in equilibrium here
+    yield "scarecrow α 25", DS.scarecrow(), "base", 25.0  # MOCCA's α (Fig. 15): s-type arm joints
     yield "shouldered scarecrow α 10", DS.shouldered_scarecrow(), "base", 10.0
     yield "shouldered scarecrow α 25", DS.shouldered_scarecrow(), "base", 25.0
     yield "3D block on a 10° slope", "slope", "slab", 5.0

@@ -471,7 +471,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "'none': no assemblability goal)")
     ds.add_argument("--joint-type", choices=("n", "z", "auto"), default="auto",
                     help="n: one bump; z: a bump and a hollow (in 3D a ridge and a valley); auto: n, "
-                         "then z where n does not hold (2D; in 3D auto is n)")
+                         "then z where n does not hold, then a free-form s-type spline where neither "
+                         "carries the load (2D; in 3D auto is n)")
     ds.add_argument("--sequence", metavar="A,B,C",
                     help="assembly order (default: grounded parts, then the parts' order); parts left out go "
                          "in after the listed ones (before the --key), grounded ones before them")

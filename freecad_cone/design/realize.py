@@ -130,12 +130,15 @@ HOOKED_ENDS = True  # the default of ``realise_planar(hooks=)``
 #: each end's angles on the hooked search's grid (both ends hooked: 4 pairs). With 0 as well (8
 #: pairs, one end plain) the Tree-like family took 348 s instead of 290 s, 19 of 20 designed either way
 HOOK_SEEDS_DEG = (-45.0, 45.0)
-#: 2D: a joint that still misses a wrench after the hooked search (same thresholds) is searched once
-#: more in the s-type family (a free spline over :data:`~.profiles.S_NODES` evenly spaced nodes,
-#: hooked ends when hooks are allowed; our extension): random candidates in the parameter box, then
-#: L-BFGS-B (forward-difference gradients, each one batch) from the best of them in turn, at most
-#: FREE_STARTS, until one is good enough. The n/z families, hooked, cannot hold the scarecrow's arms
-#: at α 25°; this family does (docs/design.md, "Free-form joints")
+#: 2D: a joint that alone holds its part and still misses a wrench after the hooked search (by more
+#: than LONE_MISS_DISTANCE) is searched once more in the s-type family (a free spline over
+#: :data:`~.profiles.S_NODES` evenly spaced nodes, hooked ends when hooks are allowed; our
+#: extension): random candidates in the parameter box, then L-BFGS-B (forward-difference
+#: gradients, each one batch) from the best of them in turn, at most FREE_STARTS, until one is good
+#: enough. The n/z families, hooked, cannot hold the scarecrow's arms at α 25°; this family does
+#: (docs/design.md, "Free-form joints"). Only lone joints: where other joints share a part's load
+#: the next kinematic design can shift it, and a joint that cannot meet its wrench ran all the
+#: starts (the shouldered scarecrow at α 10°: 19.5 s instead of 12.8, the same verdict)
 FREE_FORM = True  # the default of ``realise_planar(free_form=)``, with S_TYPE among its kinds
 FREE_CANDIDATES = 1600
 FREE_STARTS = 8
@@ -677,8 +680,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     section adds to part B (:class:`OwnWeight`, aligned with ``wrenches``). ``hooks`` (default
     :data:`HOOKED_ENDS`): a joint that still misses a wrench after the finer grids may get hooked
     ends (:data:`HOOK_MAX_DEG`; never with a bend radius to keep, a kink has none). ``free_form``
-    (default :data:`FREE_FORM`): with :data:`~.profiles.S_TYPE` among ``kinds``, a joint that
-    still misses a wrench after that is searched in the s-type family (:func:`_search_free`); with
+    (default :data:`FREE_FORM`): with :data:`~.profiles.S_TYPE` among ``kinds``, a ``lone`` joint
+    that still misses a wrench after that is searched in the s-type family (:func:`_search_free`); with
     ``kinds`` the s-type alone, it is the only search."""
     faces, wr = targets(site_cone, system, wrenches)
     objective = Objective(faces, wr)
@@ -824,8 +827,8 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
     if not settled and hooks and escalate_from is not None and found is not None and \
             missed(found) > (LONE_MISS_DISTANCE if lone else ESCALATE_DISTANCE):
         found = best_of_kinds(grid + 1, found, hooked=True)
-    if not settled and free_form and (found is None or escalate_from is not None and
-                                      missed(found) > (LONE_MISS_DISTANCE if lone else ESCALATE_DISTANCE)):
+    if not settled and free_form and (found is None or lone and escalate_from is not None and
+                                      missed(found) > LONE_MISS_DISTANCE):
         free = _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooks, good_enough)
         if free is not None and free[3][5] > FEASIBLE_VIOLATION:
             free = polished(free)
