@@ -54,7 +54,7 @@ import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepGProp import BRepGProp
 from OCP.BRepLib import BRepLib
@@ -157,10 +157,14 @@ def shared_faces(shape_b, shape_a, tol: float | None = None) -> list:
     A face of B that only partly touches A raises :class:`ClearanceError`: insetting it whole would
     open a gap where the parts do not touch, and leaving it would leave no clearance where they do."""
     tol = 1e-6 * max(_diag(shape_a), _diag(shape_b)) if tol is None else tol
+    # to A's shells: to the solid, OCC's distance is 0 wherever its classifier puts the point
+    # inside, and beside a B-spline face it did 0.07 mm outside (a cap face of a designed arm next
+    # to its s-type joint "partly touched" the post)
+    boundary = S._as_one(S.sub_shapes(shape_a, TopAbs_SHELL))
     out = []
     for f in S.sub_shapes(shape_b, TopAbs_FACE):
         pts = S._face_samples([f], 9)
-        on = [S.distance(BRepBuilderAPI_MakeVertex(p).Vertex(), shape_a) < tol for p in pts]
+        on = [S.point_distance(p, boundary, tol) < tol for p in pts]
         if pts and all(on):
             out.append(f)
         elif any(on):

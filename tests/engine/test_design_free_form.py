@@ -4,8 +4,10 @@ n- and z-types, hooked too, leave missing its load."""
 import math
 
 import numpy as np
+import pytest
 from solids_check import assert_solids_sound
 
+from freecad_cone.design import clearance as C
 from freecad_cone.design import realize as R
 from freecad_cone.design import samples as DS
 from freecad_cone.design.pipeline import design_assembly
@@ -38,6 +40,14 @@ def test_the_scarecrow_at_alpha_25_is_designed_into_equilibrium_with_free_form_a
     assert all(d["half_angle_deg"] >= 25.0 - 1e-6 for d in r.disassembly_after.values())
     assert_solids_sound(r, shapes)
     assert "s-type" in r.summary()
+    # a fit clearance on either side of each arm joint (export-step --clearance): insetting the
+    # left arm raised "a face of B only partly touches A", OCC's distance to the post being 0 at a
+    # point of the arm's cap 0.07 mm from the joint (its classifier put it inside the post)
+    parts = {n: r.parts.get(n, getattr(sh, "wrapped", sh)) for n, sh in shapes}
+    for arm in ("arm_l", "arm_r"):
+        for a, b in ((parts["post"], parts[arm]), (parts[arm], parts["post"])):
+            c = C.inset(a, b, 0.1).check
+            assert c.ok and c.distance == pytest.approx(0.1, rel=1e-4), c.problems
 
 
 def test_the_free_form_search_is_deterministic_and_off_for_the_paper_families(monkeypatch):
