@@ -813,6 +813,17 @@ def realise_planar(site_cone: SiteCone, ps: PlanarSite, system: StaticSystem, di
         v, info = evaluate_many(kind, [z])[0]
         found = None if info is None else (v, kind, z, info)
     settled = keep_only and found is not None and found[3][5] <= FEASIBLE_VIOLATION
+    if not settled and free_form and found is not None and found[1] == S_TYPE:
+        # the previous iteration's s-type: the n/z families missed this joint there, so on the new
+        # wrenches it is searched in the s-type family alone, from that joint first (on the
+        # scarecrow at α 25° the second iteration's arm joint took 9.0 s searched afresh, 4 of them
+        # in the n/z searches)
+        if not good_enough(found):
+            moved = _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt,
+                                 len(found[2]) > 1 + S_NODES, good_enough, starts=[found[2]])
+            if moved is not None and _rank(moved[0], moved[3]) < _rank(found[0], found[3]):
+                found = moved
+        settled = True
     if not settled and not good_enough(found):
         found = best_of_kinds(grid, found)
 
@@ -919,14 +930,16 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
     return min(results, key=lambda r: _rank(r[0], r[3]))
 
 
-def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooked, good_enough):
+def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooked, good_enough, starts=(),
+                 candidates: int | None = None):
     """The s-type's search (:data:`FREE_FORM`): z = (tilt, h1…h5[, two end angles]) in the box
     ±(tilt_max, hmax, HOOK_MAX_DEG), :data:`FREE_CANDIDATES` random points of it (one batch, a
     fixed seed: the design is deterministic), then L-BFGS-B from the best in turn until a result is
     ``good_enough``, at most :data:`FREE_STARTS`. Nelder–Mead, the n/z families' search, stalls in
     these 8 dimensions (session 23: random starts reached wrench distances of 0.02–0.08 on the
     scarecrow's arm, L-BFGS-B 0 from 3 of 8). None when the nodes would be closer than
-    ``min_width``."""
+    ``min_width``. ``starts``: points z to descend from first; ``candidates``: how many random
+    ones follow (default :data:`FREE_CANDIDATES`)."""
     if span / (S_NODES + 1) < min_width:
         return None
     hook = math.radians(HOOK_MAX_DEG) * (1 - 1e-9)
@@ -942,11 +955,14 @@ def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hoo
         v = values(np.vstack([y, y + FREE_STEP * np.eye(len(y))]))
         return v[0], (v[1:] - v[0]) / FREE_STEP
 
-    seeds = np.random.default_rng(0).uniform(-1.0, 1.0, (FREE_CANDIDATES, len(box)))
+    given = [np.clip(np.asarray(z, float) / box, lo, hi) for z in starts if len(z) == len(box)]
+    count = FREE_CANDIDATES if candidates is None else candidates
+    seeds = np.random.default_rng(0).uniform(-1.0, 1.0, (count, len(box)))
     seeds[:, 0] = np.clip(seeds[:, 0], lo[0], hi[0])
-    ranked = sorted(zip(evaluate_many(S_TYPE, [y * box for y in seeds]), seeds), key=lambda r: _rank(*r[0]))
+    ranked = sorted(zip(evaluate_many(S_TYPE, [y * box for y in seeds]), seeds), key=lambda r: _rank(*r[0])) \
+        if len(seeds) else []
     best = None
-    for _, y0 in ranked[:FREE_STARTS]:
+    for y0 in given + [y for _, y in ranked[:FREE_STARTS]]:
         res = minimize(value_and_gradient, y0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi)))
         v, info = evaluate_many(S_TYPE, [res.x * box])[0]
         if info is None:
