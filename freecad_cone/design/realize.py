@@ -143,6 +143,9 @@ FREE_FORM = True  # the default of ``realise_planar(free_form=)``, with S_TYPE a
 FREE_CANDIDATES = 1600
 FREE_STARTS = 8
 FREE_STEP = 1e-6  # the forward differences' step, in the box's units (each parameter's range is 2)
+#: L-BFGS-B iterations per start (42–253 seen on the scarecrow's arm; scipy's default, 15 000, would
+#: let one start that crawls cost minutes)
+FREE_MAXITER = 400
 FACE_WEIGHT = 1e-2
 #: the penalty aims this much above α: with a squared penalty an active constraint ends violated by
 #: ~1/PENALTY, and on the 14-brick 30° tower joints ended at flanks 4.998° from the removal
@@ -963,7 +966,8 @@ def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hoo
         if len(seeds) else []
     best = None
     for y0 in given + [y for _, y in ranked[:FREE_STARTS]]:
-        res = minimize(value_and_gradient, y0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi)))
+        res = minimize(value_and_gradient, y0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi)),
+                       options={"maxiter": FREE_MAXITER})
         v, info = evaluate_many(S_TYPE, [res.x * box])[0]
         if info is None:
             continue

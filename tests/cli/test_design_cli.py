@@ -76,15 +76,23 @@ def test_design_strict_exits_3_when_a_goal_is_missed_and_still_writes(leaning, t
 
 
 def test_design_names_the_parts_that_still_move(leaning):
-    """Bends of 0.3 mm are too blunt for the stack's 4 mm contacts: the upper pair still topples,
-    and the result says which parts move."""
-    r = subprocess.run([BIN, "design", str(leaning), "--min-radius", "0.3", "--iterations", "1", "--json"],
-                       capture_output=True, text=True, timeout=300)
+    """Bends of 0.3 mm are too blunt for n-type joints on the stack's 4 mm contacts: the upper pair
+    still topples, and the result says which parts move. With the default joint type the s-type
+    (a free spline, docs/design.md "Free-form joints") holds them with those bends."""
+    args = [BIN, "design", str(leaning), "--min-radius", "0.3", "--iterations", "1", "--json"]
+    r = subprocess.run(args + ["--joint-type", "n"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["equilibrium_after"] is False and d["unmet_goals"] == ["equilibrium"]
     assert d["moving_after"] == ["c1", "c2"]
     assert all(j["realized"]["min_bend_radius"] >= 0.98 * 0.3 for j in d["joints"])
+    r = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["equilibrium_after"] is True and d["unmet_goals"] == [] and d["moving_after"] == []
+    assert {j["type"] for j in d["joints"]} == {"s"}  # n and z (0.3 mm bends, no hooks) do not hold it
+    assert all(j["realized"]["min_bend_radius"] >= 0.98 * 0.3 for j in d["joints"])
+    assert all("end_slope1" not in j["params"] for j in d["joints"])  # a bend radius: no kinks
 
 
 def test_design_bad_alpha_is_one_line(leaning):
