@@ -32,6 +32,7 @@ with parameters (inset, h) or (inset, h1, h2, axis) and u the contact normal til
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -933,16 +934,15 @@ def _search(kind, evaluate_many, span, min_width, tilt_max, hmax, grid, refine, 
     return min(results, key=lambda r: _rank(r[0], r[3]))
 
 
-def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooked, good_enough, starts=(),
-                 candidates: int | None = None):
+def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hooked, good_enough, starts=()):
     """The s-type's search (:data:`FREE_FORM`): z = (tilt, h1…h5[, two end angles]) in the box
     ±(tilt_max, hmax, HOOK_MAX_DEG), :data:`FREE_CANDIDATES` random points of it (one batch, a
     fixed seed: the design is deterministic), then L-BFGS-B from the best in turn until a result is
     ``good_enough``, at most :data:`FREE_STARTS`. Nelder–Mead, the n/z families' search, stalls in
     these 8 dimensions (session 23: random starts reached wrench distances of 0.02–0.08 on the
     scarecrow's arm, L-BFGS-B 0 from 3 of 8). None when the nodes would be closer than
-    ``min_width``. ``starts``: points z to descend from first; ``candidates``: how many random
-    ones follow (default :data:`FREE_CANDIDATES`)."""
+    ``min_width``. ``starts``: points z to descend from first (the random ones are drawn only
+    when none of those is good enough)."""
     if span / (S_NODES + 1) < min_width:
         return None
     hook = math.radians(HOOK_MAX_DEG) * (1 - 1e-9)
@@ -958,14 +958,15 @@ def _search_free(evaluate_many, span, min_width, tilt_max, hmax, fixed_tilt, hoo
         v = values(np.vstack([y, y + FREE_STEP * np.eye(len(y))]))
         return v[0], (v[1:] - v[0]) / FREE_STEP
 
+    def ranked_seeds():  # only when the given starts are not good enough
+        seeds = np.random.default_rng(0).uniform(-1.0, 1.0, (FREE_CANDIDATES, len(box)))
+        seeds[:, 0] = np.clip(seeds[:, 0], lo[0], hi[0])
+        ranked = sorted(zip(evaluate_many(S_TYPE, [y * box for y in seeds]), seeds), key=lambda r: _rank(*r[0]))
+        yield from (y for _, y in ranked[:FREE_STARTS])
+
     given = [np.clip(np.asarray(z, float) / box, lo, hi) for z in starts if len(z) == len(box)]
-    count = FREE_CANDIDATES if candidates is None else candidates
-    seeds = np.random.default_rng(0).uniform(-1.0, 1.0, (count, len(box)))
-    seeds[:, 0] = np.clip(seeds[:, 0], lo[0], hi[0])
-    ranked = sorted(zip(evaluate_many(S_TYPE, [y * box for y in seeds]), seeds), key=lambda r: _rank(*r[0])) \
-        if len(seeds) else []
     best = None
-    for y0 in given + [y for _, y in ranked[:FREE_STARTS]]:
+    for y0 in itertools.chain(given, ranked_seeds()):
         res = minimize(value_and_gradient, y0, jac=True, method="L-BFGS-B", bounds=list(zip(lo, hi)),
                        options={"maxiter": FREE_MAXITER})
         v, info = evaluate_many(S_TYPE, [res.x * box])[0]
